@@ -2,12 +2,13 @@
 # Python refuses global installs, PEP 668):
 #   make run    install, then run the main job (rotorcosim run, default scenario)
 #   make test   install with test extras, then run the test suite
+#   make test-fast   the same without the tests marked slow (notebooks, long co-simulations)
 PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.rotorcosim-installed
 
-.PHONY: run test install clean-venv
+.PHONY: run test test-fast install clean-venv
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -22,6 +23,9 @@ run: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest $(PYTEST_ARGS)
+
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -m "not slow" $(PYTEST_ARGS)
 
 clean-venv:
 	rm -rf $(VENV)

@@ -16,7 +16,7 @@ basin of attraction would show up as intermittent runs.
 
 Measured here (0.4 s per run, 53 s on 2 workers): free 64, rub 96, intermittent 0 —
 consistent with the impulsive analysis, which finds no bounce orbit for Table 1
-(tests/test_bounce_table1.py).
+(tests/optimization/test_bounce_table1.py).
 """
 
 from __future__ import annotations

@@ -78,7 +78,7 @@ NOMINAL = {"amb.x_r": 5e-4, "amb.y_r": 5e-4, "tdb.x_r": 5e-4, "tdb.y_r": 5e-4,
 
 
 def scenario(*, stop: float | None = None, interval: float | None = None, events: bool = True):
-    from rotorcosim.cosim.scenario import load_scenario
+    from rotorcosim.cosim.loading import load_scenario
 
     scn = load_scenario("fig9")
     ex = scn.experiment if stop is None else dataclasses.replace(scn.experiment, stop_time=stop)
@@ -114,9 +114,9 @@ def run_monolithic(path, model, scn):
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
 
-    from rotorcosim.cosim import fastpath as fp
+    from rotorcosim.cosim.engine import fastpath as fp
     from rotorcosim.cosim.results import Results
-    from rotorcosim.cosim.ticks import to_ticks
+    from rotorcosim.cosim.master.ticks import to_ticks
 
     md = read_model_description(str(path))
     vr = {v.name: v.valueReference for v in md.modelVariables}
@@ -239,8 +239,8 @@ def _loop_time(loop, n_steps: int) -> float:
 
 
 def bench_overhead(repeat: int, n_steps: int = 10_000) -> dict:
-    from rotorcosim.cosim import fastpath as fp
-    from rotorcosim.cosim.algorithms import Jacobi
+    from rotorcosim.cosim.engine import fastpath as fp
+    from rotorcosim.cosim.master.algorithms import Jacobi
     from rotorcosim.cosim.system import System
 
     scn = scenario(stop=0.15, events=False)

@@ -89,7 +89,7 @@ def _register_demo() -> None:
 
 
 def _ticks_divide(a: float, b: float) -> bool:
-    from rotorcosim.cosim.ticks import to_ticks
+    from rotorcosim.cosim.master.ticks import to_ticks
 
     try:
         return to_ticks(b) % to_ticks(a) == 0
@@ -203,7 +203,7 @@ def run_parallel(repeats: int = 3):
     """Serial vs threaded Jacobi for two coupled Jeffcott FMUs of growing doStep cost."""
     import os
 
-    from rotorcosim.cosim.algorithms import Jacobi
+    from rotorcosim.cosim.master.algorithms import Jacobi
     from rotorcosim.cosim.run import simulate
     from rotorcosim.cosim.system import System
     from rotorcosim.fmus import build_fmu
@@ -259,7 +259,8 @@ def main(argv=None) -> int:
     p.add_argument("--json", type=Path, help="write the figures as JSON")
     args = p.parse_args(argv)
 
-    from rotorcosim.cosim.scenario import load_scenario, parse_scenario
+    from rotorcosim.cosim.scenario import parse_scenario
+    from rotorcosim.cosim.loading import load_scenario
 
     out: dict = {}
     if args.parallel:

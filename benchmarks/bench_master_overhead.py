@@ -10,14 +10,14 @@ u_{i+1} = y_i. Measured in the same run, on the same FMU binary, per
 communication step (median and minimum over ``--repeat`` runs of ``--steps``
 steps each):
 
-* ``compiled``: :class:`rotorcosim.cosim.fastpath.CompiledLoop` (set,
+* ``compiled``: :class:`rotorcosim.cosim.engine.fastpath.CompiledLoop` (set,
   doStep, get for each FMU; no observers);
 * ``compiled + record``: the same, recording the 4 outputs every step into
   the observer buffer (flushed when full);
 * ``doStep only (C)``: a compiled program that only calls ``fmi2DoStep`` on
   the 4 FMUs -- the FMUs' own cost of a step, so ``compiled - doStep only`` is
   the master's overhead including the set/get calls;
-* ``python twin``: :class:`rotorcosim.cosim.fastpath.PythonLoop`, the same
+* ``python twin``: :class:`rotorcosim.cosim.engine.fastpath.PythonLoop`, the same
   program in Python with preallocated ctypes arrays;
 * ``fmpy API``: a plain loop over fmpy's ``FMU2Slave`` friendly API,
   ``setReal([vr], [u])``, ``doStep(t, h)``, ``getReal([vr])``.
@@ -69,7 +69,7 @@ def close(fmus):
 
 
 def ring_program(fmus, md, *, observe: bool, steps_only: bool = False):
-    from rotorcosim.cosim import fastpath as fp
+    from rotorcosim.cosim.engine import fastpath as fp
 
     n = len(fmus)
     if steps_only:
@@ -87,7 +87,7 @@ def ring_program(fmus, md, *, observe: bool, steps_only: bool = False):
 
 def time_loop(path, engine, steps, *, observe=False, steps_only=False):
     """Seconds per step of a fast-path loop on fresh instances."""
-    from rotorcosim.cosim import fastpath as fp
+    from rotorcosim.cosim.engine import fastpath as fp
 
     fmus, md = open_instances(path, 4)
     try:
@@ -145,7 +145,7 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=7, help="timed runs per variant")
     args = ap.parse_args()
 
-    from rotorcosim.cosim import fastpath as fp
+    from rotorcosim.cosim.engine import fastpath as fp
     from rotorcosim.fmus import build_fmu
 
     path = build_fmu(lag_component(), n_substeps=1)

@@ -11,7 +11,7 @@ Command::
   cached) and of the whole ``run_scenario`` call (instantiation, result files, summary hook);
   the fitted growth and spiral rates against the dominant pole of the linear loop.
 * the stability map of the same configuration over ``--map-speeds`` speeds in
-  100..1000 rad/s (:func:`rotorcosim.cosim.stability_cli.stability_report`: Nyquist count,
+  100..1000 rad/s (:func:`rotorcosim.studies.stability.stability_report`: Nyquist count,
   eq-44 bound, dominant pole and the threshold refinement). ``benchmarks/bench_thermal.py``
   times the map of the beam example rotor (``--rotor example``) and of this Table 1 rotor
   with the compliant default seal (``--rotor table1``).
@@ -57,8 +57,8 @@ def main() -> None:
     args = ap.parse_args()
 
     from rotorcosim.cosim.run import execute_scenario, run_scenario
-    from rotorcosim.cosim.scenario import load_scenario
-    from rotorcosim.cosim.stability_cli import loop_from_scenario, stability_report
+    from rotorcosim.cosim.loading import load_scenario
+    from rotorcosim.studies.stability import loop_from_scenario, stability_report
 
     scn = load_scenario("thermal_spiral")
     t0 = time.perf_counter()

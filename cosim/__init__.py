@@ -1,1 +1,2 @@
-"""Co-simulation master, scenarios, results, plots and the command line."""
+"""The generic co-simulation engine: systems, scenarios, master algorithms, the compiled
+engine, slaves, events, observers, results, SSP and sweeps. It knows no paper study."""

@@ -27,9 +27,9 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from .master.ticks import TICKS_PER_SECOND, to_ticks
 from .scenario import ScenarioError, split_name
 from .slaves import DISCARD, Slave, SlaveError, real_array, vr_array
-from .ticks import TICKS_PER_SECOND, to_ticks
 
 __all__ = ["Observer", "TimeSeriesObserver", "StreamingObserver", "ObserverContext"]
 

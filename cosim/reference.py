@@ -17,7 +17,7 @@ a third-party FMU are not available).
 
 Example
 -------
->>> from rotorcosim.cosim.scenario import load_scenario
+>>> from rotorcosim.cosim.loading import load_scenario
 >>> from rotorcosim.cosim.reference import run_reference
 >>> res = run_reference(load_scenario("jeffcott"))   # doctest: +SKIP
 """
@@ -29,11 +29,10 @@ from typing import Literal
 
 import numpy as np
 
-from rotorcosim.models.component import Component, ComponentError
-from rotorcosim.models.compose import compose
-from rotorcosim.models.registry import builtin_component, split_build_options
-from rotorcosim.models.simulate import simulate
-
+from ..models.component import Component, ComponentError
+from ..models.compose import compose
+from ..models.registry import builtin_component, split_build_options
+from ..models.simulate import simulate
 from .results import Results
 from .scenario import Scenario
 
@@ -109,6 +108,7 @@ def run_reference(scenario: Scenario, *, quiet: bool | None = None,
             raise scenario.error(f"initial.{name}", "not a state, parameter or unconnected "
                                  "input of the composed model")
 
+    as_run = _parameter_values(scenario, params)
     variables = scenario.outputs.variables or tuple(o.name for o in sys.outputs)
     cols = []
     for name in variables:
@@ -122,7 +122,7 @@ def run_reference(scenario: Scenario, *, quiet: bool | None = None,
     bounds = [ex.start_time] + [e.time for e in events] + [ex.stop_time]
     if method == "fmu":
         return _run_fmu(scenario, sys, t_out, x0, xd0, params, inputs, events, variables, cols,
-                        t_wall)
+                        t_wall, as_run)
     if method != "cvodes":
         raise ValueError(f"run_reference: method must be 'cvodes' or 'fmu', found {method!r}")
     rows = np.empty((t_out.size, len(cols)))
@@ -160,7 +160,7 @@ def run_reference(scenario: Scenario, *, quiet: bool | None = None,
                 col = np.full(idx.size, u_vec[i])
             rows[idx, j] = col
     return _results(scenario, sys, t_out, variables, rows, f"monolithic-{method}", t_wall,
-                    {"rtol": rtol, "atol": atol})
+                    {"rtol": rtol, "atol": atol, "fmus": as_run})
 
 
 def _units(sys, variables):
@@ -180,12 +180,24 @@ def _results(scenario, sys, t, variables, rows, algorithm, t_wall, extra):
                    metadata=meta)
 
 
-def _run_fmu(scenario, sys, t_out, x0, xd0, params, inputs, events, variables, cols, t_wall):
+def _parameter_values(scenario, params: dict[str, float]) -> dict[str, dict]:
+    """Every component's parameter values at the start of the run (as the co-simulation's
+    metadata gives them: ``{component: {"parameter_values": {name: value}}}``)."""
+    out: dict[str, dict] = {name: {"parameter_values": {}} for name in scenario.components}
+    for full, value in params.items():
+        comp, _, name = full.partition(".")
+        if comp in out:
+            out[comp]["parameter_values"][name] = float(value)
+    return out
+
+
+def _run_fmu(scenario, sys, t_out, x0, xd0, params, inputs, events, variables, cols, t_wall,
+             as_run):
     """Step the composed model as one FMU (same RK4 one-step map as the component FMUs)."""
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
 
-    from rotorcosim.fmus import build_fmu
+    from ..fmus import build_fmu
 
     subs = {spec.build.get("n_substeps") for spec in scenario.components.values()}
     subs.discard(None)
@@ -225,5 +237,5 @@ def _run_fmu(scenario, sys, t_out, x0, xd0, params, inputs, events, variables, c
     finally:
         fmu.freeInstance()
     return _results(scenario, sys, t_out, variables, rows, "monolithic-fmu", t_wall,
-                    {"n_substeps": n_sub})
+                    {"n_substeps": n_sub, "fmus": as_run})
 

@@ -38,16 +38,15 @@ import re
 import tempfile
 import tomllib
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 from typing import Any, Literal, Mapping
 
-from .ticks import TickError, to_ticks
+from .master.ticks import TickError, to_ticks
 
 __all__ = [
     "ScenarioError", "Scenario", "ExperimentSpec", "ComponentSpec", "ConnectionSpec",
-    "EventSpec", "OutputSpec", "SummarySpec", "PlotSpec", "load_scenario", "parse_scenario",
-    "builtin_scenarios", "split_name", "save_scenario",
+    "EventSpec", "OutputSpec", "SummarySpec", "PlotSpec", "parse_scenario",
+    "split_name", "save_scenario",
 ]
 
 Algorithm = Literal["gauss-seidel", "jacobi"]
@@ -638,52 +637,6 @@ def parse_scenario(text: str, *, origin: str = "<scenario>",
         plots=plots,
         description=desc, base_dir=Path(base_dir) if base_dir is not None else None,
     )
-
-
-def builtin_scenarios() -> list[str]:
-    """Names of the scenarios shipped in ``rotorcosim/cosim/scenarios/``."""
-    folder = resources.files("rotorcosim.cosim") / "scenarios"
-    try:
-        return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
-    except FileNotFoundError:  # pragma: no cover
-        return []
-
-
-def load_scenario(scenario: str | os.PathLike, *, step: float | None = None) -> Scenario:
-    """Load a scenario from a TOML file or by builtin name (``"jeffcott"``).
-
-    A string that names an existing file, or ends in ``.toml``, is a path;
-    otherwise it is looked up in ``rotorcosim/cosim/scenarios/NAME.toml``. An
-    SSP system (``.ssp``, ``.ssd`` or a folder with ``SystemStructure.ssd``) is
-    imported with :func:`rotorcosim.cosim.ssp.import_ssp`; ``step`` gives its
-    communication step when it does not carry one.
-
-    Example
-    -------
-    >>> from rotorcosim.cosim.scenario import load_scenario
-    >>> load_scenario("jeffcott").components["rotor"].fmu
-    'builtin:jeffcott'
-    """
-    s = os.fspath(scenario)
-    path = Path(s)
-    if s.lower().endswith((".ssp", ".ssd")) or (path / "SystemStructure.ssd").is_file():
-        from .ssp import import_ssp  # an SSP system: its annotation carries the rest
-
-        return import_ssp(s, step=step)
-    if not path.is_file() and not s.endswith(".toml") and _BUILTIN_NAME.match(s):
-        folder = resources.files("rotorcosim.cosim") / "scenarios"
-        # builtin files use identifiers; "thermal-spiral" finds thermal_spiral.toml
-        res = folder / f"{s.replace('-', '_')}.toml"
-        if not res.is_file():
-            raise ScenarioError(s, "", f"unknown scenario: not a file and not a builtin "
-                                       f"scenario; expected a .toml path or one of "
-                                       f"{builtin_scenarios()}")
-        with resources.as_file(res) as p:
-            return parse_scenario(p.read_text(), origin=res.name, base_dir=p.parent,
-                                  name=res.name[:-5])
-    if not path.is_file():
-        raise ScenarioError(str(path), "", "scenario file not found")
-    return parse_scenario(path.read_text(), origin=str(path), base_dir=path.parent.resolve())
 
 
 def save_scenario(path: str | os.PathLike, data: Mapping[str, Any]) -> None:

@@ -11,12 +11,14 @@ Nothing is allocated per step.
 :class:`FmuSlave` wraps an FMI 2.0 Co-Simulation FMU through fmpy's
 :class:`~fmpy.fmi2.FMU2Slave`, calling the shared library's functions
 directly (about 0.7-0.9 us per call instead of 1.6-4 us through fmpy's
-list-based API). :class:`MockSlave` is a pure-Python slave for tests of the
-master (in the spirit of libcosim's ``mock_slave``).
+list-based API). The test suite's ``MockSlave`` (``tests/mock_slave.py``) is a
+pure-Python slave for tests of the master. What a slave's model description
+declares is read by :mod:`.model_info`.
 
 Example
 -------
->>> from rotorcosim.cosim.slaves import MockSlave, real_array, vr_array
+>>> from mock_slave import MockSlave  # tests/mock_slave.py
+>>> from rotorcosim.cosim.slaves import real_array, vr_array
 >>> s = MockSlave("gain", inputs=["u"], outputs=["y"], parameters={"k": 2.0},
 ...               output=lambda t, x, u, p: {"y": p["k"] * u["u"]},
 ...               feedthrough={"y": ["u"]})
@@ -30,23 +32,22 @@ Example
 from __future__ import annotations
 
 import ctypes
-import hashlib
 import itertools
-import math
 import shutil
 import tempfile
 from abc import ABC, abstractmethod
 from collections import deque
-from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
 from typing import Callable, Literal, Mapping, Sequence
 
 __all__ = [
     "OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING", "STATUS_NAMES",
-    "VariableInfo", "ModelInfo", "SlaveError", "Slave", "FmuSlave", "MockSlave",
+    "VariableInfo", "ModelInfo", "SlaveError", "Slave", "FmuSlave",
     "read_model_info", "file_sha256", "real_array", "vr_array",
 ]
+
+from .model_info import ModelInfo, VariableInfo, file_sha256, read_model_info
 
 OK, WARNING, DISCARD, ERROR, FATAL, PENDING = range(6)
 STATUS_NAMES = ("fmi2OK", "fmi2Warning", "fmi2Discard", "fmi2Error", "fmi2Fatal", "fmi2Pending")
@@ -68,138 +69,6 @@ def real_array(n: int) -> ctypes.Array:
 def vr_array(vrs: Sequence[int]) -> ctypes.Array:
     """An ``fmi2ValueReference`` (unsigned int) array holding ``vrs``."""
     return (ctypes.c_uint * len(vrs))(*vrs)
-
-
-def file_sha256(path: str | Path) -> str:
-    """Hex SHA-256 of a file."""
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for chunk in iter(lambda: fh.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
-
-
-# ---------------------------------------------------------------------------
-# variable descriptions
-
-
-@dataclass(frozen=True)
-class VariableInfo:
-    """One scalar variable as declared in a modelDescription (or by a mock)."""
-
-    name: str
-    value_reference: int
-    type: str = "Real"
-    causality: str = "local"
-    variability: str = "continuous"
-    unit: str = ""
-    start: float | None = None
-    initial: str | None = None
-    min: float | None = None
-    max: float | None = None
-    description: str = ""
-
-
-@dataclass(frozen=True)
-class ModelInfo:
-    """What the master needs to know about a slave before instantiating it.
-
-    ``output_dependencies`` maps each output to the inputs it depends on
-    *directly* (FMI ``ModelStructure/Outputs`` ``dependencies``); ``None``
-    means not declared, which FMI says must be read as "all inputs".
-    """
-
-    model_name: str
-    fmi_version: str
-    guid: str
-    variables: Mapping[str, VariableInfo]
-    output_dependencies: Mapping[str, tuple[str, ...] | None]
-    can_get_and_set_state: bool = False
-    model_identifier: str = ""
-    source: str = ""
-    file_hash: str | None = None
-
-    def inputs(self) -> list[str]:
-        return [v.name for v in self.variables.values() if v.causality == "input"]
-
-    def outputs(self) -> list[str]:
-        return [v.name for v in self.variables.values() if v.causality == "output"]
-
-    def feedthrough(self, output: str) -> tuple[str, ...]:
-        """Inputs that ``output`` depends on directly."""
-        deps = self.output_dependencies.get(output, ())
-        if deps is None:
-            return tuple(self.inputs())
-        return deps
-
-
-def _float_or_none(s) -> float | None:
-    if s is None:
-        return None
-    try:
-        return float(s)
-    except (TypeError, ValueError):
-        return None
-
-
-def read_model_info(path: str | Path) -> ModelInfo:
-    """Read the variables and output dependencies of an FMU file.
-
-    Raises
-    ------
-    FileNotFoundError
-        The file does not exist.
-    ValueError
-        The file is not an FMU, or not a Co-Simulation FMU.
-    """
-    from fmpy import read_model_description
-
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"{path}: FMU file not found")
-    try:
-        md = read_model_description(str(path), validate=False)
-    except Exception as exc:  # fmpy raises plain Exception on bad archives
-        raise ValueError(f"{path}: not a readable FMU ({exc})") from None
-    if md.coSimulation is None:
-        raise ValueError(f"{path}: expected a Co-Simulation FMU, found Model Exchange only")
-    variables: dict[str, VariableInfo] = {}
-    for v in md.modelVariables:
-        unit = v.unit
-        if unit is None and v.declaredType is not None:
-            unit = v.declaredType.unit
-        vtype = v.type
-        if vtype in ("Float64", "Float32"):
-            vtype = "Real"
-        variables[v.name] = VariableInfo(
-            name=v.name, value_reference=int(v.valueReference), type=vtype,
-            causality=v.causality or "local", variability=v.variability or "continuous",
-            unit=unit or "", start=_float_or_none(v.start), initial=v.initial,
-            min=_float_or_none(v.min), max=_float_or_none(v.max),
-            description=v.description or "",
-        )
-    inputs = {v.name for v in md.modelVariables if v.causality == "input"}
-    deps: dict[str, tuple[str, ...] | None] = {}
-    for u in md.outputs:
-        if u.dependencies is None:
-            deps[u.variable.name] = None
-        else:
-            deps[u.variable.name] = tuple(d.name for d in u.dependencies if d.name in inputs)
-    for name, v in variables.items():  # outputs missing from ModelStructure
-        if v.causality == "output" and name not in deps:
-            deps[name] = None
-    guid = md.guid if md.fmiVersion.startswith("2") else (md.instantiationToken or "")
-    return ModelInfo(
-        model_name=md.modelName or "", fmi_version=md.fmiVersion, guid=guid or "",
-        variables=variables, output_dependencies=deps,
-        can_get_and_set_state=bool(md.coSimulation.canGetAndSetFMUstate),
-        model_identifier=md.coSimulation.modelIdentifier or "",
-        source=str(path), file_hash=file_sha256(path),
-    )
-
-
-# ---------------------------------------------------------------------------
-# errors
 
 
 class SlaveError(RuntimeError):
@@ -385,8 +254,11 @@ _ENV_IDS = itertools.count(1)
 def _make_callbacks():
     """One callbacks struct per instance; messages are routed by componentEnvironment."""
     from fmpy import calloc, free
-    from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                           fmi2CallbackFunctions)
+    from fmpy.fmi2 import (
+        fmi2CallbackAllocateMemoryTYPE,
+        fmi2CallbackFreeMemoryTYPE,
+        fmi2CallbackFunctions,
+    )
 
     cb = fmi2CallbackFunctions()
     cb.logger = _LOGGER
@@ -629,231 +501,3 @@ class FmuSlave(Slave):
     def free_state(self, state) -> None:
         if self.info.can_get_and_set_state and self._c:
             self._call("fmi2FreeFMUstate", ctypes.byref(state))
-
-
-# ---------------------------------------------------------------------------
-# mock slave for tests
-
-
-_STATUS_BY_NAME = {"warning": WARNING, "discard": DISCARD, "error": ERROR, "fatal": FATAL}
-
-StepFunction = Callable[[float, float, dict, dict, dict], None]
-OutputFunction = Callable[[float, dict, dict, dict], Mapping[str, float]]
-
-
-class MockSlave(Slave):
-    """A pure-Python slave with declared ports, for testing master algorithms.
-
-    Parameters
-    ----------
-    name:
-        Instance name.
-    inputs, outputs:
-        Real input / output names, or mappings ``name -> unit``.
-    parameters:
-        ``name -> default``; names in ``tunable`` may change during stepping.
-    states:
-        Internal (local) variables ``name -> start``; settable as initial values.
-        A state named like an output is that output's internal value (not a
-        separate variable).
-    step:
-        ``step(t, h, states, inputs, parameters)`` updates ``states`` in place
-        (default: nothing).
-    output:
-        ``output(t, states, inputs, parameters) -> {output: value}``, evaluated
-        when outputs are read, with the *current* inputs (so direct feedthrough
-        is real). Default: each output equals the state of the same name.
-    feedthrough:
-        ``output -> inputs`` it depends on directly (the modelDescription's
-        dependencies); outputs not named have none. ``None`` = not declared
-        (all inputs, as FMI says).
-    fail_at:
-        Time (s) at or after which ``doStep`` returns ``fail_status`` with
-        ``fail_message`` logged.
-    call_log:
-        A shared list; each FMI-like call appends ``(name, function, time)``.
-
-    Example
-    -------
-    >>> m = MockSlave("clock", outputs=["y"], states={"y": 0.0},
-    ...               step=lambda t, h, x, u, p: x.update(y=t + h))
-    >>> m.instantiate(); m.setup_experiment(0.0, 1.0)
-    >>> m.enter_initialization_mode(); m.exit_initialization_mode()
-    >>> m.do_step(0.0, 0.5)
-    0
-    >>> m.get_real([m.vr("y")])
-    [0.5]
-    """
-
-    def __init__(self, name: str = "mock", *,
-                 inputs: Sequence[str] | Mapping[str, str] = (),
-                 outputs: Sequence[str] | Mapping[str, str] = (),
-                 parameters: Mapping[str, float] | None = None,
-                 tunable: Sequence[str] = (),
-                 states: Mapping[str, float] | None = None,
-                 step: StepFunction | None = None,
-                 output: OutputFunction | None = None,
-                 feedthrough: Mapping[str, Sequence[str]] | None = None,
-                 fail_at: float | None = None,
-                 fail_status: Literal["warning", "discard", "error", "fatal"] = "error",
-                 fail_message: str = "mock failure",
-                 call_log: list | None = None,
-                 can_get_and_set_state: bool = True):
-        def units(ports):
-            return dict(ports) if isinstance(ports, Mapping) else {p: "" for p in ports}
-
-        in_units, out_units = units(inputs), units(outputs)
-        parameters = dict(parameters or {})
-        states = dict(states or {})
-        variables: dict[str, VariableInfo] = {}
-        vr = itertools.count()
-        for n, u in in_units.items():
-            variables[n] = VariableInfo(n, next(vr), causality="input", unit=u, start=0.0)
-        for n, u in out_units.items():
-            variables[n] = VariableInfo(n, next(vr), causality="output", unit=u,
-                                        initial="calculated")
-        for n, v in parameters.items():
-            variables[n] = VariableInfo(
-                n, next(vr), causality="parameter",
-                variability="tunable" if n in tunable else "fixed", start=float(v),
-                initial="exact")
-        for n, v in states.items():
-            if n in out_units:  # the internal value of that output, not a variable
-                continue
-            variables[n] = VariableInfo(n, next(vr), causality="local", start=float(v),
-                                        initial="exact")
-        if feedthrough is None:
-            deps: dict[str, tuple[str, ...] | None] = {o: None for o in out_units}
-        else:
-            deps = {o: tuple(feedthrough.get(o, ())) for o in out_units}
-        info = ModelInfo(model_name=name, fmi_version="2.0", guid=f"mock-{name}",
-                         variables=variables, output_dependencies=deps,
-                         can_get_and_set_state=can_get_and_set_state, source="mock")
-        super().__init__(name, info)
-        self._by_vr = {v.value_reference: v for v in variables.values()}
-        self._in = {n: 0.0 for n in in_units}
-        self._out_names = list(out_units)
-        self._p = parameters
-        self._x = states
-        self._step = step
-        self._output = output
-        self._fail_at = fail_at
-        self._fail_status = _STATUS_BY_NAME[fail_status]
-        self._fail_message = fail_message
-        self.call_log = call_log
-        self.time = 0.0
-        self.step_times: list[tuple[float, float]] = []
-        self.state = "created"
-
-    def _log_call(self, function: str, t: float | None = None) -> None:
-        if self.call_log is not None:
-            self.call_log.append((self.name, function, self.time if t is None else t))
-
-    # lifecycle -----------------------------------------------------------
-    def instantiate(self) -> None:
-        self.state = "instantiated"
-        self._log_call("instantiate")
-
-    def setup_experiment(self, start_time, stop_time) -> None:
-        self.time = float(start_time)
-
-    def enter_initialization_mode(self) -> None:
-        self.state = "initialization"
-
-    def exit_initialization_mode(self) -> None:
-        self.state = "stepping"
-
-    def terminate(self) -> None:
-        self.state = "terminated"
-        self._log_call("terminate")
-
-    def free(self) -> None:
-        self.state = "freed"
-
-    # variable access -----------------------------------------------------
-    def _outputs(self) -> dict:
-        if self._output is not None:
-            return dict(self._output(self.time, self._x, self._in, self._p))
-        return {o: self._x.get(o, 0.0) for o in self._out_names}
-
-    def _set(self, vr: int, value: float) -> None:
-        v = self._by_vr[vr]
-        if v.causality == "input":
-            self._in[v.name] = value
-        elif v.causality == "parameter":
-            if self.state == "stepping" and v.variability != "tunable":
-                raise SlaveError(self.name, "fmi2SetReal", ERROR, self.time,
-                                 f"parameter {v.name} is not tunable")
-            self._p[v.name] = value
-        elif v.causality == "local":
-            self._x[v.name] = value
-        else:
-            raise SlaveError(self.name, "fmi2SetReal", ERROR, self.time,
-                             f"variable {v.name} cannot be set")
-
-    def _get(self, vr: int, outs: dict | None) -> float:
-        v = self._by_vr[vr]
-        if v.causality == "input":
-            return self._in[v.name]
-        if v.causality == "output":
-            return float(outs[v.name])
-        if v.causality == "parameter":
-            return self._p[v.name]
-        return self._x[v.name]
-
-    def real_setter(self, vrs, values):
-        def setter():
-            self._log_call("set")
-            try:
-                for i in range(len(vrs)):
-                    self._set(vrs[i], values[i])
-            except SlaveError as exc:
-                self.log(ERROR, "logStatusError", exc.message)
-                return ERROR
-            return OK
-        return setter
-
-    def real_getter(self, vrs, values):
-        def getter():
-            self._log_call("get")
-            outs = self._outputs()
-            for i in range(len(vrs)):
-                values[i] = self._get(vrs[i], outs)
-            return OK
-        return getter
-
-    def stepper(self):
-        def step(t, h, no_set_prior=1):
-            self._log_call("step", t)
-            if not math.isclose(t, self.time, rel_tol=0.0, abs_tol=1e-9 * max(h, 1e-300)):
-                self.log(ERROR, "logStatusError",
-                         f"doStep at t = {t!r} but the slave is at {self.time!r}")
-                return ERROR
-            if self._fail_at is not None and t + 0.5 * h >= self._fail_at:
-                self.log(self._fail_status, "logStatusError", self._fail_message)
-                if self._fail_status >= DISCARD:
-                    return self._fail_status
-                status = self._fail_status
-            else:
-                status = OK
-            if self._step is not None:
-                self._step(t, h, self._x, self._in, self._p)
-            self.step_times.append((t, h))
-            self.time = t + h
-            return status
-        return step
-
-    # FMU state -----------------------------------------------------------
-    def get_state(self):
-        if not self.info.can_get_and_set_state:
-            return super().get_state()
-        return (self.time, dict(self._x), dict(self._in), dict(self._p))
-
-    def set_state(self, state) -> None:
-        if not self.info.can_get_and_set_state:
-            return super().set_state(state)
-        t, x, u, p = state
-        self.time = t
-        self._x.clear(); self._x.update(x)
-        self._in.clear(); self._in.update(u)
-        self._p.clear(); self._p.update(p)

@@ -2,7 +2,7 @@
 
 :class:`System` resolves each component to a slave factory (a builtin FMU
 built on demand, an FMU file from any tool, or a ready slave object such as a
-:class:`~rotorcosim.cosim.slaves.MockSlave`), reads the model descriptions and
+a mock slave), reads the model descriptions and
 checks everything *before* anything runs: both ends of every connection
 exist, causality output -> input, types and units match (or a conversion
 factor is declared), no input is driven twice, parameters/initial values/
@@ -13,7 +13,7 @@ connection or key, the component and the variable.
 
 Example
 -------
->>> from rotorcosim.cosim.slaves import MockSlave
+>>> from mock_slave import MockSlave  # tests/mock_slave.py
 >>> from rotorcosim.cosim.system import System
 >>> a = MockSlave("a", outputs={"y": "m"})
 >>> b = MockSlave("b", inputs={"u": "mm"})
@@ -77,8 +77,8 @@ def resolve_builtin_fmu(name: str, **build_options) -> Path:
     ``build_options`` holds :func:`~rotorcosim.fmus.build_fmu` keywords and the
     builtin model's own factory options (e.g. ``pole_model`` of ``amb``).
     """
-    from rotorcosim.fmus import build_fmu
-    from rotorcosim.models.registry import builtin_component, split_build_options
+    from ..fmus import build_fmu
+    from ..models.registry import builtin_component, split_build_options
 
     builder, model = split_build_options(build_options)
     return Path(build_fmu(builtin_component(name, **model), **builder))

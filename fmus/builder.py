@@ -28,7 +28,7 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from rotorcosim.models.component import Component
+from ..models.component import Component
 
 from .codegen import Method, generate, model_identifier
 from .model_description import model_description_xml

@@ -15,8 +15,8 @@ from typing import Literal
 
 import casadi as ca
 
-from rotorcosim.models.component import Component
-from rotorcosim.models.simulate import rk4_step_function
+from ..models.component import Component
+from ..models.simulate import rk4_step_function
 
 __all__ = ["GeneratedCode", "generate", "Method", "CodegenError"]
 

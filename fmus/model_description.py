@@ -5,8 +5,8 @@ from __future__ import annotations
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 
-from rotorcosim import __version__
-from rotorcosim.models.component import Component
+from .. import __version__
+from ..models.component import Component
 
 from .units import parse_unit
 

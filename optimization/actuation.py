@@ -98,7 +98,7 @@ from typing import Literal, Mapping
 import casadi as ca
 import numpy as np
 
-from rotorcosim.models.component import ComponentError
+from ..models.component import ComponentError
 
 # _c, _cmul, _cx, _s_start are also imported from here by .schedule
 from .actuation_balance import (ActuationAssessment, RubEquilibrium, _orbit_function,

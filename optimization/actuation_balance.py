@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING
 import casadi as ca
 import numpy as np
 
-from rotorcosim.models.component import ComponentError
+from ..models.component import ComponentError
 
 from .actuation_command import Actuation
 from .actuation_plant import _c, _cmul, _cx, _wrap

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rotorcosim.models.component import ComponentError
+from ..models.component import ComponentError
 
 from .actuation_plant import _wrap
 

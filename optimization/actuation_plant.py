@@ -24,7 +24,7 @@ from typing import Literal, Mapping
 import casadi as ca
 import numpy as np
 
-from rotorcosim.models.component import ComponentError
+from ..models.component import ComponentError
 
 from .problem import ContactProblem
 
@@ -113,7 +113,7 @@ class SynchronousAMB:
 
 
 def _amb_parameters(pole_model: PoleModel, parameters: Mapping[str, float] | None):
-    from rotorcosim.models.bearings.amb import amb
+    from ..models.bearings.amb import amb
 
     comp = amb(pole_model=pole_model, parameters=dict(parameters or {}))
     return {q.name: q.value for q in comp.parameters}
@@ -122,7 +122,7 @@ def _amb_parameters(pole_model: PoleModel, parameters: Mapping[str, float] | Non
 def _amb_transfers(P: Mapping[str, float], omega: float):
     """``(G, H)``: current demand per metre (PID at ``exp(i omega Ts)`` after the sensor lag)
     and delivered current per demand (zero-order hold and amplifier lag) at ``omega``."""
-    from rotorcosim.models.bearings.amb_controller import pid_gains
+    from ..models.bearings.amb_controller import pid_gains
 
     c = "controller."
     Ts = P[c + "sample_period"]
@@ -144,7 +144,7 @@ def _amb_transfers(P: Mapping[str, float], omega: float):
 
 
 def _magnetics(P: Mapping[str, float]):
-    from rotorcosim.models.bearings.amb_magnetics import AMBMagnetics
+    from ..models.bearings.amb_magnetics import AMBMagnetics
 
     a = "actuator."
     return AMBMagnetics(gap=P[a + "gap"], pole_area=P[a + "pole_area"], turns=P[a + "turns"],
@@ -156,8 +156,8 @@ def _magnetics(P: Mapping[str, float]):
 
 def _describing_function(P, pole_model: PoleModel, G: complex, H: complex,
                          samples: int) -> ca.Function:
-    from rotorcosim.models.bearings.amb_magnetics import amb_force, pair_currents
-    from rotorcosim.models.bearings.smooth import smooth_vector_clamp
+    from ..models.bearings.amb_magnetics import amb_force, pair_currents
+    from ..models.bearings.smooth import smooth_vector_clamp
 
     mag = _magnetics(P)
     i0 = P["actuator.bias_current"]
@@ -218,7 +218,7 @@ def synchronous_amb(problem: ContactProblem, *, model: AMBModel = "describing-fu
     if int(samples) != samples or samples < 8:
         raise ComponentError(f"synchronous_amb: samples: expected an integer >= 8, found {samples}")
     P = _amb_parameters(pole_model, parameters)
-    from rotorcosim.models.bearings.amb_actuator import actuator_linearization, amb_actuator
+    from ..models.bearings.amb_actuator import actuator_linearization, amb_actuator
 
     act = amb_actuator(pole_model=pole_model, parameters={k.split(".", 1)[1]: v for k, v in
                                                          P.items() if k.startswith("actuator.")})
@@ -287,8 +287,8 @@ def tdb_drive(problem: ContactProblem, *, prescribed: bool = False,
     """
     if prescribed:
         return TDBDrive(1.0 + 0j, 1.0 + 0j, 0j, 0.0, prescribed=True)
-    from rotorcosim.models.bearings.hydraulic import coupling_frequency_response
-    from rotorcosim.models.table1 import table1_parameters
+    from ..models.bearings.hydraulic import coupling_frequency_response
+    from ..models.table1 import table1_parameters
 
     t = {**table1_parameters("tdb"), **dict(parameters or {})}
     W = problem.speed

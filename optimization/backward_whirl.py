@@ -39,7 +39,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from rotorcosim.models.component import ComponentError
+from ..models.component import ComponentError
 
 from .problem import ContactProblem
 

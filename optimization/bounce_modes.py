@@ -75,7 +75,7 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
-from rotorcosim.models.component import ComponentError
+from ..models.component import ComponentError
 
 from .problem import ContactProblem
 

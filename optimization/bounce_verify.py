@@ -39,7 +39,7 @@ from typing import Any
 
 import numpy as np
 
-from rotorcosim.models.component import ComponentError
+from ..models.component import ComponentError
 
 from .bounce_modes import BounceOrbit
 from .problem import ContactProblem, table1_problem
@@ -54,7 +54,7 @@ BOUNCE_CHECK_SECTION = "bounce_check"
 
 def bounce_check_tdb_parameters() -> dict[str, float]:
     """``tdb`` parameters of the check (``[bounce_check]`` of table1.toml)."""
-    from rotorcosim.models.table1 import table1_parameters
+    from ..models.table1 import table1_parameters
 
     return table1_parameters(BOUNCE_CHECK_SECTION)
 
@@ -277,8 +277,8 @@ def verify_bounce_orbit(orbit: BounceOrbit, *, stop_time: float = 0.15, step: fl
     ComponentError
         If the co-simulation fails (the error names the component).
     """
-    from rotorcosim.cosim.run import execute_scenario
-    from rotorcosim.cosim.scenario import parse_scenario
+    from ..cosim.run import execute_scenario
+    from ..cosim.scenario import parse_scenario
 
     text = bounce_scenario(orbit, stop_time=stop_time, step=step, perturbation=perturbation,
                            tdb_parameters=tdb_parameters, effective_unbalance=effective_unbalance,

@@ -43,7 +43,7 @@ def _finite(v):
 
 
 def _write_json(path: Path, data: dict) -> None:
-    from rotorcosim.cosim.results import atomic_write
+    from ..cosim.results import atomic_write
 
     with atomic_write(path) as fh:
         json.dump(_finite(data), fh, indent=2, allow_nan=False)
@@ -247,8 +247,9 @@ def add_optimize_parser(subparsers) -> Any:
 
 def main_optimize(args) -> int:
     """Run ``rotorcosim optimize ...`` from parsed arguments (see the module docstring)."""
-    from rotorcosim.cosim.scenario import ScenarioError, load_scenario
-    from rotorcosim.models.component import ComponentError
+    from ..cosim.scenario import ScenarioError
+    from ..cosim.loading import load_scenario
+    from ..models.component import ComponentError
 
     cmd = getattr(args, "optimize_command", None)
     if cmd is None:

@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from rotorcosim.models.component import ComponentError
+from ..models.component import ComponentError
 
 __all__ = ["PeriodicSystem", "HarmonicBalance", "PeriodicSolution", "differentiation_matrix",
            "solve_periodic", "floquet_multipliers", "FloquetResult", "resample"]

@@ -34,7 +34,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from rotorcosim.models.component import ComponentError
+from ..models.component import ComponentError
 
 __all__ = ["NyquistResult", "nyquist"]
 

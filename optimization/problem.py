@@ -26,7 +26,7 @@ import math
 from dataclasses import dataclass, fields, replace
 from typing import Literal
 
-from rotorcosim.models.component import ComponentError
+from ..models.component import ComponentError
 
 __all__ = ["ContactProblem", "TDBContact", "AMBLaw", "table1_problem", "table1_contact",
            "linear_amb_law", "amb_law_from_position_function", "magnetic_amb_law"]
@@ -251,7 +251,7 @@ class TDBContact:
         >>> round(float(table1_contact().force(p, (5.1e-4, 0.0), (0.0, 0.0)).f_normal))
         400
         """
-        from rotorcosim.models.bearings.contact import rotor_tdb_contact
+        from ..models.bearings.contact import rotor_tdb_contact
 
         p = problem
         return rotor_tdb_contact(d[0], d[1], dv[0], dv[1], clearance=p.c_rb,
@@ -263,7 +263,7 @@ class TDBContact:
 
 # -- data file -----------------------------------------------------------------
 def _section(name: str):
-    from rotorcosim.models.table1 import Table1Section
+    from ..models.table1 import Table1Section
 
     return Table1Section(name)
 
@@ -307,9 +307,9 @@ def table1_contact(**overrides: float) -> TDBContact:
     >>> table1_contact(impact_velocity=0.3).impact_velocity
     0.3
     """
-    from rotorcosim.models.bearings.contact import hysteresis_factor
-    from rotorcosim.models.bearings.tdb import contact_stiffness
-    from rotorcosim.models.table1 import table1_parameters
+    from ..models.bearings.contact import hysteresis_factor
+    from ..models.bearings.tdb import contact_stiffness
+    from ..models.table1 import table1_parameters
 
     tdb = _section("tdb")
     values = {
@@ -433,9 +433,9 @@ def magnetic_amb_law(problem: ContactProblem, *,
     """
     import casadi as ca
 
-    from rotorcosim.models.bearings.amb_controller import pid_gains
-    from rotorcosim.models.bearings.amb_magnetics import AMBMagnetics, amb_force, pair_currents
-    from rotorcosim.models.bearings.smooth import smooth_clamp
+    from ..models.bearings.amb_controller import pid_gains
+    from ..models.bearings.amb_magnetics import AMBMagnetics, amb_force, pair_currents
+    from ..models.bearings.smooth import smooth_clamp
 
     act = _section("amb_actuator")
     ctl = _section("amb_controller")

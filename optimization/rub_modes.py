@@ -59,7 +59,7 @@ from typing import Literal
 import casadi as ca
 import numpy as np
 
-from rotorcosim.models.component import ComponentError
+from ..models.component import ComponentError
 
 from .problem import AMBLaw, ContactProblem, TDBContact
 

@@ -60,7 +60,7 @@ from typing import Any, Literal
 import casadi as ca
 import numpy as np
 
-from rotorcosim.models.component import ComponentError
+from ..models.component import ComponentError
 
 from .actuation import (Actuation, ActuationProblem, _c, _cmul, _cx, _s_start, assess_actuation,
                         optimize_actuation, rub_balance_function)
@@ -296,7 +296,7 @@ class Schedule:
 
 
 def _envelope(t, start, ramp):
-    from rotorcosim.models.bearings.whirl import whirl_envelope
+    from ..models.bearings.whirl import whirl_envelope
 
     return whirl_envelope(t, start, ramp)
 

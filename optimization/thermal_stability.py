@@ -39,11 +39,11 @@ from typing import Callable, Literal, Sequence
 import numpy as np
 from scipy import optimize
 
-from rotorcosim.models.component import ComponentError
-from rotorcosim.models.thermal.heat_input import FrictionElement
-from rotorcosim.models.thermal.loop import (RotorMatrices, SVBound, ThermalLoop,
+from ..models.component import ComponentError
+from ..models.thermal.heat_input import FrictionElement
+from ..models.thermal.loop import (RotorMatrices, SVBound, ThermalLoop,
                                             bend_vector_from_nodes)
-from rotorcosim.models.thermal.section import ThermalSection
+from ..models.thermal.section import ThermalSection
 
 from .nyquist import NyquistResult, nyquist
 

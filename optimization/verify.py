@@ -6,7 +6,7 @@ with the same ``rotor``/``amb``/``tdb`` components): every event that set an
 actuation variable is replaced by the optimized ones. The co-simulation of that
 scenario, not the optimizer, says whether contact-free levitation returned:
 ``recovered`` is "no contact in the last ``final_window`` seconds", as in the
-Fig. 9 summary (:mod:`rotorcosim.cosim.fig9`).
+Fig. 9 summary (:mod:`rotorcosim.studies.fig9`).
 
 :func:`problem_from_scenario` reads the optimization problem from the same
 scenario (rotor, AMB and TDB parameters and build options), so the model that is
@@ -33,7 +33,7 @@ from typing import Any, Literal, Mapping, Sequence
 
 import numpy as np
 
-from rotorcosim.models.component import ComponentError
+from ..models.component import ComponentError
 
 from .actuation import (Actuation, ActuationLimits, ActuationProblem, AMBModel, Variant,
                         actuation_problem, assess_actuation)
@@ -52,13 +52,14 @@ ScenarioLike = Any  # str | os.PathLike | Scenario
 
 
 def _scenario(scenario: ScenarioLike):
-    from rotorcosim.cosim.scenario import Scenario, load_scenario
+    from ..cosim.scenario import Scenario
+    from ..cosim.loading import load_scenario
 
     return scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
 
 
 def _values(scn, comp: str) -> dict[str, float]:
-    from rotorcosim.models.registry import builtin_component, split_build_options
+    from ..models.registry import builtin_component, split_build_options
 
     if comp not in scn.components:
         raise ComponentError(f"{scn.origin}: expected a component {comp!r}; found "
@@ -98,9 +99,9 @@ def problem_from_scenario(scenario: ScenarioLike = "fig9", *, variant: Variant =
     >>> ap.problem.speed, ap.amb.model
     (1000.0, 'describing-function')
     """
-    from rotorcosim.models.bearings.contact import hysteresis_factor
-    from rotorcosim.models.bearings.tdb import contact_stiffness
-    from rotorcosim.models.registry import split_build_options
+    from ..models.bearings.contact import hysteresis_factor
+    from ..models.bearings.tdb import contact_stiffness
+    from ..models.registry import split_build_options
 
     from .problem import TDBContact, table1_problem
 
@@ -171,7 +172,7 @@ def scenario_with_events(scenario: ScenarioLike, events: Sequence[Mapping[str, A
     """
     import tomli_w
 
-    from rotorcosim.cosim.scenario import parse_scenario
+    from ..cosim.scenario import parse_scenario
 
     scn = _scenario(scenario)
     data = tomllib.loads(scn.text)
@@ -223,8 +224,8 @@ def actuation_scenario(actuation: Actuation, scenario: ScenarioLike = "fig9", *,
 
 def write_scenario(path: str | os.PathLike, text: str) -> Path:
     """Write scenario ``text`` atomically (parsed first: an invalid text writes nothing)."""
-    from rotorcosim.cosim.results import atomic_write
-    from rotorcosim.cosim.scenario import parse_scenario
+    from ..cosim.results import atomic_write
+    from ..cosim.scenario import parse_scenario
 
     path = Path(path)
     parse_scenario(text, origin=str(path), base_dir=path.parent)
@@ -245,7 +246,7 @@ def recovery_metrics(results, *, actuation_time: float, force: str = "tdb.f_norm
     to the end; ``contact_impulse_horizon_Ns``: the same over ``horizon`` s
     (``None`` without a horizon); ``contact_fraction_final``; ``peak_force_after_N``.
     """
-    from rotorcosim.cosim.contact_metrics import contact_fraction, last_contact_time, window
+    from ..cosim.contact_metrics import contact_fraction, last_contact_time, window
 
     t = np.asarray(results.time, dtype=float)
     f = np.asarray(results[force], dtype=float)
@@ -315,8 +316,8 @@ def verify_events(text: str, *, actuation_time: float, origin: str = "optimized.
                   base_dir: str | os.PathLike | None = None, final_window: float = 0.05,
                   horizon: float | None = None) -> Verification:
     """Co-simulate scenario ``text`` and measure the recovery (see :func:`recovery_metrics`)."""
-    from rotorcosim.cosim.run import execute_scenario
-    from rotorcosim.cosim.scenario import parse_scenario
+    from ..cosim.run import execute_scenario
+    from ..cosim.scenario import parse_scenario
 
     scn = parse_scenario(text, origin=origin, base_dir=base_dir)
     t0 = time.perf_counter()
@@ -344,7 +345,7 @@ def verify_actuation(actuation: Actuation, scenario: ScenarioLike = "fig9", *,
     """
     scn = _scenario(scenario)
     text = actuation_scenario(actuation, scn, time=time)
-    from rotorcosim.cosim.scenario import parse_scenario
+    from ..cosim.scenario import parse_scenario
 
     parsed = parse_scenario(text, origin="optimized.toml", base_dir=scn.base_dir)
     t_act = min(ev.time for ev in parsed.events
@@ -404,7 +405,7 @@ class SweepComparison:
         """One row per grid point (atomic write)."""
         import csv
 
-        from rotorcosim.cosim.results import atomic_write
+        from ..cosim.results import atomic_write
 
         path = Path(path)
         rows = self.rows()
@@ -502,15 +503,15 @@ def compare_sweep(amplitudes: Sequence[float], phases: Sequence[float], *,
                 cos[i, j] = v.recovered
                 last[i, j] = np.nan if v.last_contact_s is None else v.last_contact_s
     else:
-        from rotorcosim.cosim.scenario import parse_scenario
-        from rotorcosim.cosim.sweep import sweep
+        from ..cosim.scenario import parse_scenario
+        from ..cosim.sweep import sweep
 
         if out_dir is None:
             raise ComponentError("compare_sweep: engine='sweep' needs out_dir")
         base_scn = parse_scenario(base, origin="optimized.toml", base_dir=scn.base_dir)
         if base_scn.summary is None or not base_scn.summary.function.endswith("fig9:summarize"):
             raise ComponentError(f"compare_sweep: engine='sweep' needs the Fig. 9 summary hook "
-                                 f"(rotorcosim.cosim.fig9:summarize) in {scn.origin}; found "
+                                 f"(rotorcosim.studies.fig9:summarize) in {scn.origin}; found "
                                  f"{base_scn.summary}; use engine='loop'")
         k = next(i for i, ev in enumerate(base_scn.events)
                  if "tdb.whirl_amplitude" in ev.values)

@@ -4,8 +4,9 @@ Subpackages
 -----------
 models        component equations (CasADi) and default data (paper Table 1)
 fmus          component -> FMI 2.0 Co-Simulation FMU builder
-cosim         co-simulation master, scenarios, results, plots, CLI
+cosim         the generic co-simulation engine: master, scenarios, results, SSP, sweeps
 optimization  trapped-mode analysis, thermal-bend stability, actuation optimization
+studies       the paper's studies, builtin scenarios and the ``rotorcosim`` command line
 """
 
 from importlib.metadata import PackageNotFoundError, version as _version

@@ -1,3 +1,3 @@
-from rotorcosim.cosim.cli import main
+from .studies.cli import main
 
 raise SystemExit(main())

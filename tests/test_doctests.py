@@ -13,11 +13,11 @@ import pytest
 def _modules() -> list[str]:
     names = ["rotorcosim"]
     for pkg in ("rotorcosim.models", "rotorcosim.fmus", "rotorcosim.cosim",
-                "rotorcosim.optimization"):
+                "rotorcosim.optimization", "rotorcosim.studies"):
         names.append(pkg)
         mod = importlib.import_module(pkg)
         names += [m.name for m in pkgutil.walk_packages(mod.__path__, pkg + ".")]
-    return sorted(set(names))
+    return sorted(n for n in set(names) if not n.endswith("__main__"))  # running those runs a CLI
 
 
 @pytest.mark.parametrize("name", _modules())

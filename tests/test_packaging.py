@@ -10,7 +10,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 MAPPED = {"rotorcosim": "package", "rotorcosim.models": "models", "rotorcosim.fmus": "fmus",
-          "rotorcosim.cosim": "cosim", "rotorcosim.optimization": "optimization"}
+          "rotorcosim.cosim": "cosim", "rotorcosim.optimization": "optimization",
+          "rotorcosim.studies": "studies"}
 
 
 def test_every_package_folder_is_declared():
@@ -42,6 +43,8 @@ def test_wheel_has_only_the_rotorcosim_namespace(wheel):
     assert {t for t in tops if not t.endswith(".dist-info")} == {"rotorcosim"}
     assert "rotorcosim/fmus/c/fmi2_wrapper.c" in names
     assert "rotorcosim/models/data/table1.toml" in names
+    assert "rotorcosim/cosim/engine/c/fastloop.c" in names
+    assert "rotorcosim/studies/scenarios/fig9.toml" in names
 
 
 def test_installed_wheel_imports_namespaced_names_only(wheel, tmp_path):
@@ -53,7 +56,10 @@ def test_installed_wheel_imports_namespaced_names_only(wheel, tmp_path):
         "sys.path = [p for p in sys.path if 'site-packages' in p or p == sys.argv[1] "
         "or 'lib/python' in p]; "
         "import rotorcosim.cosim, rotorcosim.models, rotorcosim.fmus, rotorcosim.optimization; "
+        "import rotorcosim.studies; "
         "assert rotorcosim.models.__file__.startswith(sys.argv[1]), rotorcosim.models.__file__\n"
+        "from rotorcosim.cosim.loading import builtin_scenarios\n"
+        "assert 'fig9' in builtin_scenarios(), builtin_scenarios()\n"
         "try:\n    import models\nexcept ImportError:\n    print('no bare models')\n"
     )
     # run outside the repository so its folders are not on sys.path

@@ -1,0 +1,148 @@
+"""What an FMU's model description declares, as the master needs it.
+
+:func:`read_model_info` reads ``modelDescription.xml`` (through fmpy) into a
+:class:`ModelInfo` of :class:`VariableInfo` entries: causality, variability,
+unit, start value, value reference, direct-feedthrough dependencies and the
+co-simulation capabilities; :func:`file_sha256` identifies an FMU file.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Mapping
+
+__all__ = ["VariableInfo", "ModelInfo", "read_model_info", "file_sha256"]
+
+
+def file_sha256(path: str | Path) -> str:
+    """Hex SHA-256 of a file."""
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+# ---------------------------------------------------------------------------
+# variable descriptions
+
+
+@dataclass(frozen=True)
+class VariableInfo:
+    """One scalar variable as declared in a modelDescription (or by a mock)."""
+
+    name: str
+    value_reference: int
+    type: str = "Real"
+    causality: str = "local"
+    variability: str = "continuous"
+    unit: str = ""
+    start: float | None = None
+    initial: str | None = None
+    min: float | None = None
+    max: float | None = None
+    description: str = ""
+
+
+@dataclass(frozen=True)
+class ModelInfo:
+    """What the master needs to know about a slave before instantiating it.
+
+    ``output_dependencies`` maps each output to the inputs it depends on
+    *directly* (FMI ``ModelStructure/Outputs`` ``dependencies``); ``None``
+    means not declared, which FMI says must be read as "all inputs".
+    """
+
+    model_name: str
+    fmi_version: str
+    guid: str
+    variables: Mapping[str, VariableInfo]
+    output_dependencies: Mapping[str, tuple[str, ...] | None]
+    can_get_and_set_state: bool = False
+    model_identifier: str = ""
+    source: str = ""
+    file_hash: str | None = None
+
+    def inputs(self) -> list[str]:
+        return [v.name for v in self.variables.values() if v.causality == "input"]
+
+    def outputs(self) -> list[str]:
+        return [v.name for v in self.variables.values() if v.causality == "output"]
+
+    def feedthrough(self, output: str) -> tuple[str, ...]:
+        """Inputs that ``output`` depends on directly."""
+        deps = self.output_dependencies.get(output, ())
+        if deps is None:
+            return tuple(self.inputs())
+        return deps
+
+
+def _float_or_none(s) -> float | None:
+    if s is None:
+        return None
+    try:
+        return float(s)
+    except (TypeError, ValueError):
+        return None
+
+
+def read_model_info(path: str | Path) -> ModelInfo:
+    """Read the variables and output dependencies of an FMU file.
+
+    Raises
+    ------
+    FileNotFoundError
+        The file does not exist.
+    ValueError
+        The file is not an FMU, or not a Co-Simulation FMU.
+    """
+    from fmpy import read_model_description
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: FMU file not found")
+    try:
+        md = read_model_description(str(path), validate=False)
+    except Exception as exc:  # fmpy raises plain Exception on bad archives
+        raise ValueError(f"{path}: not a readable FMU ({exc})") from None
+    if md.coSimulation is None:
+        raise ValueError(f"{path}: expected a Co-Simulation FMU, found Model Exchange only")
+    variables: dict[str, VariableInfo] = {}
+    for v in md.modelVariables:
+        unit = v.unit
+        if unit is None and v.declaredType is not None:
+            unit = v.declaredType.unit
+        vtype = v.type
+        if vtype in ("Float64", "Float32"):
+            vtype = "Real"
+        variables[v.name] = VariableInfo(
+            name=v.name, value_reference=int(v.valueReference), type=vtype,
+            causality=v.causality or "local", variability=v.variability or "continuous",
+            unit=unit or "", start=_float_or_none(v.start), initial=v.initial,
+            min=_float_or_none(v.min), max=_float_or_none(v.max),
+            description=v.description or "",
+        )
+    inputs = {v.name for v in md.modelVariables if v.causality == "input"}
+    deps: dict[str, tuple[str, ...] | None] = {}
+    for u in md.outputs:
+        if u.dependencies is None:
+            deps[u.variable.name] = None
+        else:
+            deps[u.variable.name] = tuple(d.name for d in u.dependencies if d.name in inputs)
+    for name, v in variables.items():  # outputs missing from ModelStructure
+        if v.causality == "output" and name not in deps:
+            deps[name] = None
+    guid = md.guid if md.fmiVersion.startswith("2") else (md.instantiationToken or "")
+    return ModelInfo(
+        model_name=md.modelName or "", fmi_version=md.fmiVersion, guid=guid or "",
+        variables=variables, output_dependencies=deps,
+        can_get_and_set_state=bool(md.coSimulation.canGetAndSetFMUstate),
+        model_identifier=md.coSimulation.modelIdentifier or "",
+        source=str(path), file_hash=file_sha256(path),
+    )
+
+
+# ---------------------------------------------------------------------------
+# errors

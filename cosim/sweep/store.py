@@ -1,0 +1,161 @@
+"""Sweep storage: the journal ``sweep.jsonl`` and the table ``sweep.csv``.
+
+Every finished point is one fsync'ed JSON line of the journal (the last line
+of a point key wins); ``sweep.csv`` is the table rebuilt from the journal,
+written atomically. The public names are re-exported by
+:mod:`rotorcosim.cosim.sweep`.
+
+Example
+-------
+>>> import tempfile, pathlib
+>>> from rotorcosim.cosim.sweep.store import read_sweep_csv, write_sweep_csv
+>>> p = pathlib.Path(tempfile.mkdtemp()) / "sweep.csv"
+>>> write_sweep_csv(p, ["index", "a"], [{"index": 0, "a": 0.5}])
+>>> read_sweep_csv(p)
+(['index', 'a'], [{'index': 0, 'a': 0.5}])
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import logging
+import os
+import re
+from pathlib import Path
+from typing import Any, Iterable, Mapping, Sequence
+
+from ..results import atomic_write
+
+__all__ = ["GENERIC_COLUMNS", "read_journal", "write_sweep_csv", "read_sweep_csv"]
+
+log = logging.getLogger("rotorcosim.cosim.sweep")
+
+#: columns every row has, in this order, after ``index``, ``point`` and the parameters
+GENERIC_COLUMNS: tuple[str, ...] = ("status", "error", "reached_time", "wall_time_s")
+
+
+def read_journal(path: str | os.PathLike) -> dict[str, dict[str, Any]]:
+    """Records of ``sweep.jsonl`` by point key (the last record of a key wins).
+
+    A line that is not complete JSON (the sweep was killed while writing it)
+    is ignored.
+    """
+    path = Path(path)
+    out: dict[str, dict[str, Any]] = {}
+    if not path.exists():
+        return out
+    with open(path, encoding="utf-8") as fh:
+        for line in fh:
+            line = line.strip()
+            if not line:
+                continue
+            try:
+                rec = json.loads(line)
+            except json.JSONDecodeError:
+                log.warning("%s: ignoring an incomplete journal line", path)
+                continue
+            if isinstance(rec, dict) and isinstance(rec.get("key"), str):
+                out[rec["key"]] = rec
+    return out
+
+
+class _Journal:
+    """Append-only ``sweep.jsonl``: one fsync'ed line per finished point."""
+
+    def __init__(self, path: Path):
+        self.path = path
+        if path.exists() and path.stat().st_size:
+            with open(path, "rb") as fh:
+                fh.seek(-1, os.SEEK_END)
+                torn = fh.read(1) != b"\n"
+            if torn:  # a line cut by a kill: end it so the next record stands alone
+                with open(path, "ab") as fh:
+                    fh.write(b"\n")
+
+    def append(self, record: Mapping[str, Any]) -> dict[str, Any]:
+        """Append one record (NaN/Infinity as Python's json writes them); return it as read back."""
+        line = json.dumps(dict(record), default=str)
+        with open(self.path, "a", encoding="utf-8") as fh:
+            fh.write(line + "\n")
+            fh.flush()
+            os.fsync(fh.fileno())
+        return json.loads(line)
+
+
+def _row(index: int, key: str, point: Mapping[str, float], rec: Mapping[str, Any]) -> dict:
+    row: dict[str, Any] = {"index": index, "point": key}
+    row.update(point)
+    for c in GENERIC_COLUMNS:
+        row[c] = rec.get(c)
+    row.update(rec.get("metrics") or {})
+    return row
+
+
+def _columns(names: Sequence[str], rows: Sequence[Mapping[str, Any]]) -> list[str]:
+    cols = ["index", "point", *names, *GENERIC_COLUMNS]
+    seen = set(cols)
+    for r in rows:
+        for k in r:
+            if k not in seen:
+                seen.add(k)
+                cols.append(k)
+    return cols
+
+
+def _cell(v: Any) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, bool):
+        return "True" if v else "False"
+    if isinstance(v, float):
+        return repr(v)
+    return str(v)
+
+
+def write_sweep_csv(path: str | os.PathLike, columns: Sequence[str],
+                    rows: Iterable[Mapping[str, Any]]) -> None:
+    """Write the sweep table atomically (temporary file + rename).
+
+    Floats in full precision (``repr``), booleans ``True``/``False``, missing
+    values empty. If anything fails, the previous file stays as it was.
+
+    Example
+    -------
+    >>> import tempfile, pathlib
+    >>> p = pathlib.Path(tempfile.mkdtemp()) / "sweep.csv"
+    >>> write_sweep_csv(p, ["a", "ok"], [{"a": 0.1, "ok": True}, {"a": 0.2}])
+    >>> p.read_text().splitlines()
+    ['a,ok', '0.1,True', '0.2,']
+    """
+    with atomic_write(path) as fh:
+        w = csv.writer(fh, lineterminator="\n")
+        w.writerow(list(columns))
+        for r in rows:
+            w.writerow([_cell(r.get(c)) for c in columns])
+
+
+def _parse_cell(s: str) -> Any:
+    if s == "":
+        return None
+    if s in ("True", "False"):
+        return s == "True"
+    try:
+        return int(s) if re.fullmatch(r"[-+]?\d+", s) else float(s)
+    except ValueError:
+        return s
+
+
+def read_sweep_csv(path: str | os.PathLike) -> tuple[list[str], list[dict[str, Any]]]:
+    """Read ``sweep.csv`` back: ``(columns, rows)`` with numbers, booleans and ``None``."""
+    with open(path, newline="", encoding="utf-8") as fh:
+        r = list(csv.reader(fh))
+    if not r:
+        raise ValueError(f"{path}: empty file, expected a header row")
+    cols = r[0]
+    rows = []
+    for i, line in enumerate(r[1:], start=2):
+        if len(line) != len(cols):
+            raise ValueError(f"{path}: line {i}: expected {len(cols)} cells, found {len(line)}")
+        rows.append({c: _parse_cell(v) for c, v in zip(cols, line)})
+    return cols, rows

@@ -1,0 +1,193 @@
+"""The ``rotorcosim`` command line.
+
+::
+
+    rotorcosim build [COMPONENT ...] [--out DIR]   build builtin component FMUs
+    rotorcosim validate FMU ...                    validate FMUs (non-zero exit on problems)
+    rotorcosim info FMU                            variables, units, causality
+    rotorcosim run [SCENARIO] [--out DIR]          the main job (default scenario: fig9)
+    rotorcosim sweep SCENARIO --param NAME=A:B:N   parameter sweep on Dask
+    rotorcosim stability [SCENARIO] [--speeds A:B:N]  thermal-bend stability map
+    rotorcosim optimize trapped-mode|schedule [SCENARIO]  actuation optimization
+    rotorcosim export-ssp SCENARIO OUT.ssp         export a system to SSP 1.0
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+__all__ = ["main"]
+
+
+def _err(msg: str) -> int:
+    print(f"rotorcosim: error: {msg}", file=sys.stderr)
+    return 2
+
+
+def cmd_build(args) -> int:
+    from ..fmus import BuildError, build_fmu, last_build_info
+    from ..models.component import ComponentError
+    from ..models.registry import builtin_component, builtin_names
+
+    names = args.components or builtin_names()
+    t0 = time.perf_counter()
+    for name in names:
+        try:
+            path = build_fmu(builtin_component(name), args.out)
+        except (ComponentError, BuildError) as exc:
+            return _err(str(exc))
+        info = last_build_info()
+        note = "cached" if info.cache_hit else f"built in {info.seconds:.1f} s"
+        print(f"{path}  ({note})")
+    if not args.quiet:
+        print(f"{len(names)} FMU(s) in {time.perf_counter() - t0:.1f} s", file=sys.stderr)
+    return 0
+
+
+def cmd_validate(args) -> int:
+    from ..fmus.validate import validate
+
+    n_bad = 0
+    for fmu in args.fmus:
+        problems = validate(fmu)
+        if problems:
+            n_bad += 1
+            for p in problems:
+                print(p)
+        else:
+            print(f"{fmu}: OK")
+    return 1 if n_bad else 0
+
+
+def cmd_info(args) -> int:
+    import fmpy
+
+    path = Path(args.fmu)
+    if not path.exists():
+        return _err(f"{path}: file not found")
+    try:
+        md = fmpy.read_model_description(str(path))
+    except Exception as exc:
+        return _err(f"{path}: cannot read model description: {exc}")
+    print(f"model      {md.modelName}  (FMI {md.fmiVersion}, GUID {md.guid})")
+    if md.description:
+        print(f"           {md.description}")
+    kinds = []
+    if md.coSimulation:
+        kinds.append("Co-Simulation")
+    if md.modelExchange:
+        kinds.append("Model Exchange")
+    print(f"interfaces {', '.join(kinds)}")
+    print(f"{'name':<28} {'causality':<10} {'variability':<11} {'type':<8} {'unit':<10} "
+          f"{'start':>12}  description")
+    for v in md.modelVariables:
+        start = "" if v.start is None else str(v.start)
+        print(f"{v.name:<28} {v.causality:<10} {v.variability:<11} {v.type:<8} "
+              f"{(v.unit or ''):<10} {start:>12}  {v.description or ''}")
+    return 0
+
+
+def cmd_run(args) -> int:
+    from .run_command import main_run
+
+    return main_run(args)
+
+
+def cmd_export_ssp(args) -> int:
+    from ..cosim.loading import load_scenario
+    from ..cosim.scenario import ScenarioError
+    from ..cosim.ssp import export_ssd, export_ssp
+
+    try:
+        scn = load_scenario(args.scenario)
+        export = export_ssd if str(args.out).lower().endswith(".ssd") else export_ssp
+        print(export(scn, args.out))
+    except ScenarioError as exc:
+        return _err(str(exc))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from .. import __version__
+
+    p = argparse.ArgumentParser(
+        prog="rotorcosim",
+        description="FMU co-simulation of rotor/stator contact (AMB, touchdown bearings, "
+                    "thermal bend).",
+    )
+    p.add_argument("--version", action="version", version=f"rotorcosim {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+
+    b = sub.add_parser("build", help="build builtin component FMUs and print their paths",
+                       description="Build FMI 2.0 Co-Simulation FMUs of builtin components "
+                                   "(all when none is named). Builds are cached by content "
+                                   "hash; --out copies the FMUs into DIR.")
+    b.add_argument("components", nargs="*", metavar="COMPONENT", help="builtin component names")
+    b.add_argument("--out", metavar="DIR", help="copy the FMUs into DIR")
+    b.add_argument("-q", "--quiet", action="store_true", help="no timing summary")
+    b.set_defaults(func=cmd_build)
+
+    v = sub.add_parser("validate", help="validate FMUs",
+                       description="Validate FMUs with fmpy and this package's own checks "
+                                   "(units, model structure, instantiate/step, state "
+                                   "rollback). Exit status 1 if any FMU has a problem.")
+    v.add_argument("fmus", nargs="+", metavar="FMU")
+    v.set_defaults(func=cmd_validate)
+
+    i = sub.add_parser("info", help="list an FMU's variables",
+                       description="Print an FMU's variables with causality, variability, "
+                                   "type, unit, start value and description.")
+    i.add_argument("fmu", metavar="FMU")
+    i.set_defaults(func=cmd_info)
+
+    r = sub.add_parser("run", help="run a co-simulation scenario (the main job)",
+                       description="Run a scenario: a TOML file or a builtin scenario name "
+                                   "(default: fig9). Writes results.csv, results.h5, "
+                                   "summary.json and plots into --out.")
+    r.add_argument("scenario", nargs="?", default=None, metavar="SCENARIO")
+    r.add_argument("--out", metavar="DIR", default=None, help="output folder")
+    r.add_argument("--reference", action="store_true",
+                   help="run the monolithic reference model instead of the co-simulation")
+    r.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--step", type=float, default=None, metavar="SECONDS",
+                   help="communication step for an SSP system that does not carry one")
+    r.add_argument("--engine", choices=["compiled", "python"], default=None,
+                   help="inner loop of the fixed-step masters: compiled C (default where "
+                        "possible) or the Python reference loop")
+    r.set_defaults(func=cmd_run)
+
+    e = sub.add_parser("export-ssp", help="export a scenario's system to SSP 1.0",
+                       description="Write a scenario's system as an SSP 1.0 archive (.ssp, with "
+                                   "the FMUs) or a bare SystemStructure description (.ssd).")
+    e.add_argument("scenario", metavar="SCENARIO", help="TOML path or builtin scenario name")
+    e.add_argument("out", metavar="OUT", help="output .ssp or .ssd path")
+    e.set_defaults(func=cmd_export_ssp)
+
+    from ..cosim.sweep import add_sweep_parser
+    from .stability import add_stability_parser
+
+    add_sweep_parser(sub)
+    add_stability_parser(sub)
+    from ..optimization.cli import add_optimize_parser
+
+    add_optimize_parser(sub)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        return args.func(args)
+    except KeyboardInterrupt:
+        return _err("interrupted")
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

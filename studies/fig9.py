@@ -1,0 +1,92 @@
+"""Summary of the paper's Fig. 9 scenario: passive rub, then TDB whirl actuation.
+
+Called by the scenario's ``[summary]`` hook (``rotorcosim.studies.fig9:summarize``)
+with the run's :class:`~rotorcosim.cosim.results.Results`; the figures are
+those the paper quotes:
+
+- ``passive.peak_contact_force_N``: largest contact force before actuation;
+- ``passive.mean_contact_force_N``, ``passive.contact_force_4x_amplitude_N``
+  (amplitude of the 4Ω harmonic of the contact-force magnitude) and
+  ``passive.contact_fraction`` over the ``mean_window`` (default 0.10–0.15 s);
+- ``active``: the actuation event (start, whirl amplitude and phase),
+  ``last_contact_s``, ``contact_fraction_final`` over the last
+  ``final_window`` seconds, and ``recovered`` = no contact in that window.
+
+The rotor mass, eccentricity and speed (for ``unbalance_force_N``) and the
+actuation are read from the scenario text stored in the results, so the
+summary cannot drift from what was simulated.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..cosim.contact_metrics import (
+    contact_fraction,
+    harmonic_amplitude,
+    last_contact_time,
+    window,
+)
+from ..cosim.scenario import parse_scenario
+
+__all__ = ["summarize"]
+
+
+def _parameter(meta, comp: str, name: str) -> float:
+    """The value component ``comp``'s parameter ``name`` had in the run."""
+    return float(meta["fmus"][comp]["parameter_values"][name])
+
+
+def summarize(results, *, rotor: str = "rotor", tdb: str = "tdb",
+              force: str = "tdb.f_normal", passive_end: float | None = None,
+              mean_window: float = 0.05, final_window: float = 0.05,
+              harmonic: float = 4.0) -> dict[str, Any]:
+    """The Fig. 9 figures of a run (see the module docstring)."""
+    meta = results.metadata
+    scn = parse_scenario(meta["scenario_text"], origin=meta.get("scenario_origin", "scenario"))
+    m = _parameter(meta, rotor, "mass")
+    e = _parameter(meta, rotor, "unbalance_eccentricity")
+    speed = _parameter(meta, rotor, "speed")
+    t = results.time
+    f = results[force]
+    in_contact = f > 0.0
+    actuation = next((ev for ev in sorted(scn.events, key=lambda ev: ev.time)
+                      if f"{tdb}.whirl_amplitude" in ev.values), None)
+    t_act = actuation.time if actuation is not None else (passive_end or float(t[-1]))
+    if passive_end is None:
+        passive_end = t_act
+    passive = window(t, (float(t[0]), passive_end))
+    span = (passive_end - mean_window, passive_end)
+    out: dict[str, Any] = {
+        "scenario": scn.name,
+        "unbalance_force_N": m * e * speed**2,
+        "passive": {
+            "peak_contact_force_N": float(np.max(f[passive])) if passive.any() else 0.0,
+            "mean_contact_force_N": float(np.mean(f[window(t, span)])),
+            "contact_force_4x_amplitude_N": harmonic_amplitude(t, f, harmonic * speed, span),
+            "contact_fraction": contact_fraction(t, in_contact, span),
+            "window_s": list(span),
+        },
+    }
+    t_end = float(t[-1])
+    final = (t_end - final_window, t_end)
+    last = last_contact_time(t, in_contact)
+    active = {
+        "actuation_start_s": t_act if actuation is not None else None,
+        "whirl_amplitude_m": (actuation.values.get(f"{tdb}.whirl_amplitude")
+                              if actuation is not None else 0.0),
+        "whirl_phase_rad": (actuation.values.get(f"{tdb}.whirl_phase",
+                                                 _parameter(meta, tdb, "whirl_phase"))
+                            if actuation is not None else None),
+        "recovered": bool(not np.any(in_contact[window(t, final)])),
+        "last_contact_s": last,
+        "contact_fraction_final": contact_fraction(t, in_contact, final),
+    }
+    out["active"] = active
+    out["algorithm"] = meta.get("algorithm", scn.experiment.algorithm)
+    out["step_s"] = scn.experiment.step
+    out["steps"] = int(meta.get("steps_done", meta.get("steps", 0)))
+    out["wall_time_s"] = float(meta.get("wall_time_s", float("nan")))
+    return out

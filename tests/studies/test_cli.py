@@ -1,0 +1,58 @@
+"""Command line: build, validate, info, help texts, errors."""
+
+import subprocess
+import sys
+
+import pytest
+
+from rotorcosim.studies.cli import main
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "rotorcosim", *args], capture_output=True,
+                          text=True, timeout=600)
+
+
+@pytest.mark.parametrize("cmd", ["build", "validate", "info", "run", "sweep", "stability", "optimize",
+                                 "export-ssp"])
+def test_help(cmd):
+    proc = run(cmd, "--help")
+    assert proc.returncode == 0 and f"usage: rotorcosim {cmd}" in proc.stdout
+
+
+def test_build_validate_info(tmp_path, capsys):
+    assert main(["build", "jeffcott", "--out", str(tmp_path), "-q"]) == 0
+    path = tmp_path / "jeffcott.fmu"
+    assert str(path) in capsys.readouterr().out
+    assert main(["validate", str(path)]) == 0
+    assert "OK" in capsys.readouterr().out
+    assert main(["info", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "fx" in out and "input" in out and "N/m" in out
+
+
+def test_build_unknown_component(capsys):
+    assert main(["build", "nosuch"]) == 2
+    err = capsys.readouterr().err
+    assert "unknown builtin component 'nosuch'" in err
+
+
+def test_validate_reports_problems(tmp_path, capsys):
+    bad = tmp_path / "bad.fmu"
+    bad.write_text("not a zip")
+    assert main(["validate", str(bad)]) == 1
+    assert "not a zip archive" in capsys.readouterr().out
+
+
+def test_export_ssp_then_run_it(tmp_path, capsys):
+    ssp = tmp_path / "jeffcott.ssp"
+    assert main(["export-ssp", "jeffcott", str(ssp)]) == 0
+    assert ssp.is_file()
+    assert main(["run", str(ssp), "--out", str(tmp_path / "run"), "-q"]) == 0
+    assert (tmp_path / "run" / "summary.json").is_file()
+
+
+def test_builtin_scenario_names_accept_hyphens():
+    from rotorcosim.cosim.loading import load_scenario
+
+    assert load_scenario("thermal-spiral").name == "thermal_spiral"
