@@ -1,0 +1,184 @@
+"""End-to-end cost of ``rotorcosim run``: phase breakdown and the three whole-process figures.
+
+Each measurement runs in a fresh subprocess (FMUs already in the cache: one
+warm-up run first), repeated ``--repeat`` times; the medians are printed.
+
+1. **Phase breakdown** of ``fig9`` and ``thermal_spiral``, timed inside the
+   child around the functions :func:`rotorcosim.cosim.run.run_scenario` calls:
+   ``import`` (the command line's modules), ``setup`` (scenario, FMU lookup,
+   instantiation), ``loop`` (:meth:`Execution.run`), ``write`` (results.csv and
+   results.h5), ``summary`` (signal statistics and the scenario's summary hook),
+   ``plots`` (the PNGs) and the rest (summary.json, printing).
+2. **Fixed cost**: the whole process of a 100-step fig9 (summary and plots
+   included) over the whole process of ``python -c "import numpy, fmpy"``;
+   goal <= 3.5.
+3. **Cost per simulated second** of fig9: (wall(1.2 s) - wall(0.3 s)) / 0.9;
+   goal <= 0.8 s.
+4. **Memory**: peak RSS of the 1.2 s run minus that of the 0.3 s run (``wait4``
+   rusage of each child); goal <= 5 MB.
+
+Command::
+
+    .venv/bin/python benchmarks/bench_run.py              # about 2 minutes on 2 cores
+    .venv/bin/python benchmarks/bench_run.py --repeat 1   # one sample each
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+PHASES = ("import", "setup", "loop", "write", "summary", "plots", "rest")
+
+
+def child_phases(scenario: str, out: str) -> None:
+    """Run ``scenario`` in this process and print the phase times as JSON."""
+    marks: dict[str, float] = {}
+    spent = {k: 0.0 for k in PHASES}
+    t0 = time.perf_counter()
+    from rotorcosim.studies import cli  # noqa: F401  (what the command imports)
+    from rotorcosim.cosim import execution, run as run_mod
+
+    spent["import"] = time.perf_counter() - t0
+
+    def timed(fn, phase):
+        def wrapper(*a, **k):
+            t = time.perf_counter()
+            try:
+                return fn(*a, **k)
+            finally:
+                spent[phase] += time.perf_counter() - t
+        return wrapper
+
+    loop = execution.Execution.run
+
+    def run_loop(self, *a, **k):
+        marks.setdefault("loop_start", time.perf_counter())
+        t = time.perf_counter()
+        try:
+            return loop(self, *a, **k)
+        finally:
+            spent["loop"] += time.perf_counter() - t
+            marks["loop_end"] = time.perf_counter()
+
+    execution.Execution.run = run_loop
+    for name in ("write_csv", "write_hdf5"):
+        setattr(run_mod, name, timed(getattr(run_mod, name), "write"))
+    run_mod.signal_statistics = timed(run_mod.signal_statistics, "summary")
+    hook_of = run_mod._summary_hook
+    run_mod._summary_hook = lambda scn: (None if (h := hook_of(scn)) is None
+                                         else timed(h, "summary"))
+    summary_json = run_mod.write_summary
+
+    def write_summary(*a, **k):
+        marks["summary_json"] = time.perf_counter()
+        return summary_json(*a, **k)
+
+    run_mod.write_summary = write_summary
+    from rotorcosim.studies.run_command import main_run
+
+    t1 = time.perf_counter()
+    with open(os.devnull, "w") as null:
+        stdout, sys.stdout = sys.stdout, null
+        try:
+            rc = main_run(argparse.Namespace(scenario=scenario, out=out, quiet=True))
+        finally:
+            sys.stdout = stdout
+    t2 = time.perf_counter()
+    spent["setup"] = marks["loop_start"] - t1
+    after_loop = marks["summary_json"] - marks["loop_end"]
+    spent["plots"] = after_loop - spent["write"] - spent["summary"]
+    spent["rest"] = t2 - marks["summary_json"]
+    print(json.dumps({"rc": rc, "phases": spent}))
+
+
+def _phases(scenario: str, folder: Path) -> dict:
+    out = subprocess.run([sys.executable, __file__, "--child", scenario, str(folder / "out")],
+                         capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])["phases"]
+
+
+def _process(cmd: list[str]) -> tuple[float, float]:
+    """(wall seconds, peak RSS in MB) of one child process."""
+    t = time.perf_counter()
+    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    _, status, usage = os.wait4(p.pid, 0)
+    wall = time.perf_counter() - t
+    p.returncode = os.waitstatus_to_exitcode(status)
+    err = p.stderr.read().decode()
+    p.stderr.close()
+    if p.returncode not in (0, 1):
+        raise RuntimeError(f"{' '.join(cmd)} failed ({p.returncode}): {err[-2000:]}")
+    return wall, usage.ru_maxrss / 1024.0
+
+
+def fig9_file(folder: Path, stop: float) -> Path:
+    """The builtin fig9 scenario with ``stop_time`` replaced."""
+    from rotorcosim.cosim.loading import builtin_scenarios
+
+    text = Path(builtin_scenarios()["fig9"]).read_text()
+    text, n = re.subn(r"(?m)^stop_time = .*$", f"stop_time = {stop!r}", text)
+    if n != 1:
+        raise RuntimeError("fig9.toml: expected one 'stop_time =' line")
+    path = folder / f"fig9_{stop:g}.toml"
+    path.write_text(text)
+    return path
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--child", nargs=2, metavar=("SCENARIO", "OUT"), help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.child:
+        child_phases(*args.child)
+        return 0
+    rc = [str(Path(sys.executable).with_name("rotorcosim"))]
+    with tempfile.TemporaryDirectory(prefix="bench-run-") as tmp:
+        folder = Path(tmp)
+        files = {"100 steps": fig9_file(folder, 1e-3), "0.3 s": fig9_file(folder, 0.3),
+                 "1.2 s": fig9_file(folder, 1.2)}
+        _process(rc + ["run", str(files["100 steps"]), "--out", str(folder / "warm"), "-q"])
+        print(f"machine load (uptime): {os.getloadavg()}; cores: {os.cpu_count()}")
+        print(f"\nphase breakdown, seconds (median of {args.repeat}):")
+        print(f"  {'scenario':<16}" + "".join(f"{p:>9}" for p in PHASES) + f"{'total':>9}")
+        for scn in ("fig9", "thermal_spiral"):
+            runs = [_phases(scn, folder) for _ in range(args.repeat)]
+            med = {p: statistics.median(r[p] for r in runs) for p in PHASES}
+            total = statistics.median(sum(r.values()) for r in runs)
+            print(f"  {scn:<16}" + "".join(f"{med[p]:9.3f}" for p in PHASES) + f"{total:9.3f}")
+        samples: dict[str, list[tuple[float, float]]] = {k: [] for k in
+                                                          ("base", *files)}
+        for _ in range(args.repeat):  # interleaved, so slow spells of the machine hit all
+            samples["base"].append(_process([sys.executable, "-c", "import numpy, fmpy"]))
+            for label, path in files.items():
+                samples[label].append(_process(rc + ["run", str(path), "--out",
+                                                     str(folder / "o"), "-q"]))
+        wall = {k: statistics.median(w for w, _ in v) for k, v in samples.items()}
+        rss = {k: statistics.median(m for _, m in v) for k, v in samples.items()}
+        fixed = wall["100 steps"] / wall["base"]
+        per_s = (wall["1.2 s"] - wall["0.3 s"]) / 0.9
+        growth = rss["1.2 s"] - rss["0.3 s"]
+        print(f"\nwhole process, median of {args.repeat} (wall s / peak RSS MB):")
+        for k in samples:
+            print(f"  {k:<22}{wall[k]:8.3f} s {rss[k]:8.1f} MB")
+        print("\ngoals:")
+        print(f"  fixed cost            {fixed:6.2f} x import numpy, fmpy   (goal <= 3.5)")
+        print(f"  cost per simulated s  {per_s:6.3f} s                      (goal <= 0.8)")
+        print(f"  memory 1.2 s - 0.3 s  {growth:6.1f} MB                     (goal <= 5)")
+        print(f"  whole fig9 (0.3 s)    {wall['0.3 s']:6.3f} s                      "
+              "(goal <= 1.0 on a quiet machine)")
+        print(f"machine load after (uptime): {os.getloadavg()}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
