@@ -75,13 +75,13 @@ def resolve_builtin_fmu(name: str, **build_options) -> Path:
     """Path of the FMU of builtin component ``name`` (built and cached on demand).
 
     ``build_options`` holds :func:`~rotorcosim.fmus.build_fmu` keywords and the
-    builtin model's own factory options (e.g. ``pole_model`` of ``amb``).
+    builtin model's own factory options (e.g. ``pole_model`` of ``amb``). A
+    cache hit is found before the component is constructed
+    (:func:`rotorcosim.fmus.builtin.builtin_fmu`).
     """
-    from ..fmus import build_fmu
-    from ..models.registry import builtin_component, split_build_options
+    from ..fmus.builtin import builtin_fmu
 
-    builder, model = split_build_options(build_options)
-    return Path(build_fmu(builtin_component(name, **model), **builder))
+    return builtin_fmu(name, **build_options)
 
 
 def _close(name: str, names: Iterable[str]) -> str:

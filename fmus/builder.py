@@ -30,6 +30,7 @@ from pathlib import Path
 
 from ..models.component import Component
 
+from .cache import cache_dir
 from .codegen import Method, generate, model_identifier
 from .model_description import model_description_xml
 
@@ -60,15 +61,6 @@ _last: list[BuildInfo] = []
 def last_build_info() -> BuildInfo | None:
     """What the most recent :func:`build_fmu` call did (cache hit, time)."""
     return _last[-1] if _last else None
-
-
-def cache_dir() -> Path:
-    """``$ROTORCOSIM_CACHE`` or ``~/.cache/rotorcosim`` (``$XDG_CACHE_HOME`` honoured)."""
-    env = os.environ.get("ROTORCOSIM_CACHE")
-    if env:
-        return Path(env).expanduser()
-    base = os.environ.get("XDG_CACHE_HOME") or (Path.home() / ".cache")
-    return Path(base) / "rotorcosim"
 
 
 def _fmi_header_dir() -> Path:
