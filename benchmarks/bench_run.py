@@ -121,13 +121,17 @@ def _process(cmd: list[str]) -> tuple[float, float]:
 
 
 def fig9_file(folder: Path, stop: float) -> Path:
-    """The builtin fig9 scenario with ``stop_time`` replaced."""
-    from rotorcosim.cosim.loading import builtin_scenarios
+    """The builtin fig9 scenario with ``stop_time`` replaced (no event beyond it)."""
+    from rotorcosim.cosim.loading import load_scenario
 
-    text = Path(builtin_scenarios()["fig9"]).read_text()
+    text = load_scenario("fig9").text
     text, n = re.subn(r"(?m)^stop_time = .*$", f"stop_time = {stop!r}", text)
     if n != 1:
         raise RuntimeError("fig9.toml: expected one 'stop_time =' line")
+    if stop < 0.15:  # the actuation event at 0.15 s lies beyond a short run
+        text, n = re.subn(r"(?m)^\[\[events\]\]\ntime = .*\nset = .*\n", "", text)
+        if n != 1:
+            raise RuntimeError("fig9.toml: expected one [[events]] table (time, set)")
     path = folder / f"fig9_{stop:g}.toml"
     path.write_text(text)
     return path
