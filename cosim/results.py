@@ -160,14 +160,36 @@ def _atomic_path(path: Path) -> Iterator[Path]:
 # writers
 
 
+#: rows formatted and written at a time by the CSV writers
+CSV_BLOCK = 8192
+
+
+def _csv_rows(time, values) -> str:
+    """CSV text of rows ``time[i], values[i, :]``: each number as ``repr(float)``.
+
+    The shortest text that reads back to the same double; numpy converts the
+    block to Python floats at once and the formatting runs in C
+    (``float.__repr__`` mapped over each row), so a block costs a fraction
+    of formatting value by value. Bytes are those of ``csv.writer`` on
+    ``repr(float(v))`` strings (none needs quoting).
+    """
+    rows = np.column_stack((np.asarray(time, dtype=float),
+                            np.asarray(values, dtype=float))).tolist()
+    fmt = float.__repr__
+    return "".join([",".join(map(fmt, row)) + "\n" for row in rows])
+
+
+def _write_csv_blocks(fh, time, values) -> None:
+    for i in range(0, len(time), CSV_BLOCK):
+        fh.write(_csv_rows(time[i:i + CSV_BLOCK], values[i:i + CSV_BLOCK]))
+
+
 def write_csv(results: Results, path: str | os.PathLike) -> None:
-    """``time`` then one column per signal, full double precision (``repr``)."""
+    """``time`` then one column per signal, full double precision (``repr``), in row blocks."""
     with atomic_write(path) as fh:
         w = csv.writer(fh, lineterminator="\n")
         w.writerow(("time",) + results.names)
-        vals = results.values
-        for i, t in enumerate(results.time):
-            w.writerow([repr(float(t))] + [repr(float(v)) for v in vals[i]])
+        _write_csv_blocks(fh, results.time, results.values)
 
 
 def _json_default(o):
@@ -304,9 +326,7 @@ class CsvStream(StreamWriter):
         self._w.writerow(("time",) + self.names)
 
     def _append(self, time, values):
-        w = self._w
-        for i, t in enumerate(time):
-            w.writerow([repr(float(t))] + [repr(float(v)) for v in values[i]])
+        _write_csv_blocks(self._fh, time, values)
 
     def _finish(self, *, partial, error, metadata):
         self._fh.flush()
