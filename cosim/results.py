@@ -168,15 +168,14 @@ def _csv_rows(time, values) -> str:
     """CSV text of rows ``time[i], values[i, :]``: each number as ``repr(float)``.
 
     The shortest text that reads back to the same double; numpy converts the
-    block to Python floats at once and the formatting runs in C
-    (``float.__repr__`` mapped over each row), so a block costs a fraction
-    of formatting value by value. Bytes are those of ``csv.writer`` on
+    block to Python floats at once and the formatting runs in C (``repr``
+    mapped over each row), so a block costs a fraction of formatting value
+    by value. Bytes are those of ``csv.writer`` on
     ``repr(float(v))`` strings (none needs quoting).
     """
     rows = np.column_stack((np.asarray(time, dtype=float),
                             np.asarray(values, dtype=float))).tolist()
-    fmt = float.__repr__
-    return "".join([",".join(map(fmt, row)) + "\n" for row in rows])
+    return "".join([",".join(map(repr, row)) + "\n" for row in rows])
 
 
 def _write_csv_blocks(fh, time, values) -> None:
