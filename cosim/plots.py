@@ -5,7 +5,9 @@
   exp(-i angle)``, with the clearance circle (paper Fig. 6); optionally the
   TDB ring motion.
 * :func:`contact_force_figure` -- contact force against time over the TDB
-  ring displacements (paper Fig. 9).
+  ring displacements (paper Fig. 9); long lines are reduced by
+  :func:`min_max_decimate` to what the panel's pixel columns can show
+  (minimum and maximum per column, so peaks stay).
 * :func:`spectrum_figure` -- amplitude spectrum of the contact force, with the
   frequency axis in multiples of the rotor speed when it is given.
 
@@ -36,7 +38,7 @@ from matplotlib.figure import Figure
 from .results import Results, amplitude_spectrum, atomic_write
 
 __all__ = ["orbit_figure", "contact_force_figure", "spectrum_figure", "save_figure",
-           "rotating_frame", "scenario_figures"]
+           "rotating_frame", "scenario_figures", "min_max_decimate"]
 
 _MM = 1e3
 
@@ -52,6 +54,54 @@ def rotating_frame(x: np.ndarray, y: np.ndarray, angle: np.ndarray) -> tuple[np.
     """
     z = (np.asarray(x) + 1j * np.asarray(y)) * np.exp(-1j * np.asarray(angle))
     return z.real, z.imag
+
+
+#: points per panel width a time-series line is reduced to (2 per pixel column
+#: of an 8-inch panel at 120 dpi, twice over)
+TRACE_COLUMNS = 2000
+
+
+def min_max_decimate(t, *ys, columns: int = TRACE_COLUMNS):
+    """``t, *ys`` reduced to the first, minimum, maximum and last point per column.
+
+    The time axis is cut into ``columns`` equal columns (pixel columns of the
+    panel, or finer); in each, every signal keeps the samples where any of the
+    signals reaches its minimum or maximum, plus the column's first and last
+    sample, in time order. A line through them covers exactly the pixels the
+    full line covers: peaks and the envelope are kept, only points hidden
+    inside a column's vertical span are left out. Short inputs (no more than
+    four points per column) are returned as they are.
+
+    Example
+    -------
+    >>> t = np.linspace(0.0, 1.0, 100_001); y = np.sin(200 * t); y[31_234] = 5.0
+    >>> td, yd = min_max_decimate(t, y, columns=500)
+    >>> len(td) <= 4 * 500, float(yd.max()), float(td[yd.argmax()]) == float(t[31_234])
+    (True, 5.0, True)
+    """
+    t = np.asarray(t, dtype=float)
+    ys = [np.asarray(y, dtype=float) for y in ys]
+    n = len(t)
+    if n <= 4 * columns or n < 2 or not (t[-1] > t[0]):
+        return (t, *ys)
+    edges = np.searchsorted(t, np.linspace(t[0], t[-1], columns + 1)[1:-1])
+    starts = np.unique(np.concatenate(([0], edges)))
+    ends = np.append(starts[1:], n) - 1
+    keep = [starts, ends]
+    widths = np.diff(np.append(starts, n))
+    for y in ys:
+        good = np.isfinite(y)
+        for red, fill in ((np.minimum, np.inf), (np.maximum, -np.inf)):
+            v = np.where(good, y, fill)
+            ext = red.reduceat(v, starts)
+            # the first index in each column where the signal equals the extremum
+            hit = np.flatnonzero(v == np.repeat(ext, widths))
+            col = np.searchsorted(starts, hit, side="right") - 1
+            first = np.unique(col, return_index=True)[1]
+            keep.append(hit[first])
+        keep.append(np.flatnonzero(~good))  # gaps stay gaps
+    idx = np.unique(np.concatenate(keep))
+    return (t[idx], *(y[idx] for y in ys))
 
 
 def _circle(ax, r, **kw):
@@ -110,16 +160,16 @@ def contact_force_figure(time, force, *, x_b=None, y_b=None, title: str = "") ->
     fig = Figure(figsize=(8.0, 3.0 * rows), layout="constrained")
     ax = fig.add_subplot(rows, 1, 1)
     t = np.asarray(time)
-    ax.plot(t, np.asarray(force), lw=0.6)
+    ax.plot(*min_max_decimate(t, force), lw=0.6)
     ax.set_ylabel("contact force (N)")
     ax.grid(True, lw=0.3)
     ax.set_title(title or "contact force")
     if rows == 2:
         ax2 = fig.add_subplot(rows, 1, 2, sharex=ax)
         if x_b is not None:
-            ax2.plot(t, np.asarray(x_b) * _MM, lw=0.6, label="x_b")
+            ax2.plot(*min_max_decimate(t, np.asarray(x_b) * _MM), lw=0.6, label="x_b")
         if y_b is not None:
-            ax2.plot(t, np.asarray(y_b) * _MM, lw=0.6, label="y_b")
+            ax2.plot(*min_max_decimate(t, np.asarray(y_b) * _MM), lw=0.6, label="y_b")
         ax2.set_ylabel("TDB displacement (mm)")
         ax2.legend(loc="upper right", fontsize=8)
         ax2.grid(True, lw=0.3)
