@@ -15,11 +15,30 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
 
 __all__ = ["main"]
+
+#: thread-pool sizes of the BLAS/OpenMP libraries numpy, scipy and CasADi load.
+#: The package's dense algebra is small (tens of degrees of freedom: eigen- and
+#: frequency-response problems of the reduced rotor, Jacobians of a few
+#: hundred entries), where a BLAS pool spends more time waking and syncing its
+#: threads than it saves: ``rotorcosim stability`` with a 2-thread pool took 3x
+#: the CPU time (10.8 s against 3.4 s user) and 2.5x the wall time on a loaded
+#: 2-core machine (``benchmarks/bench_run.py`` notes). Parallel work runs in
+#: processes instead (sweep workers, one thread each). Set before numpy is
+#: imported; a value already in the environment is kept.
+BLAS_THREADS = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+def pin_blas_threads() -> dict[str, str]:
+    """Set :data:`BLAS_THREADS` where the environment does not; return what applies."""
+    for name, value in BLAS_THREADS.items():
+        os.environ.setdefault(name, value)
+    return {name: os.environ[name] for name in BLAS_THREADS}
 
 
 def _err(msg: str) -> int:
@@ -178,6 +197,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    pin_blas_threads()
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
