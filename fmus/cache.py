@@ -29,6 +29,7 @@ True
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -69,11 +70,14 @@ def _package_dirs(packages) -> list[Path]:
 def source_digest(dirs=None) -> str:
     """SHA-256 over the relative paths and bytes of every source file under ``dirs``.
 
-    ``dirs`` defaults to the folders of :data:`SOURCE_PACKAGES`; compiled
+    ``dirs`` defaults to the folders of :data:`SOURCE_PACKAGES` (computed once
+    per process: a build runs the modules the process imported); compiled
     bytecode (``__pycache__``, ``*.pyc``) is left out.
     """
+    if dirs is None:
+        return _package_digest()
     h = hashlib.sha256()
-    for root in (_package_dirs(SOURCE_PACKAGES) if dirs is None else [Path(d) for d in dirs]):
+    for root in [Path(d) for d in dirs]:
         files = sorted(p for p in root.rglob("*") if p.is_file()
                        and "__pycache__" not in p.parts and p.suffix != ".pyc")
         for p in files:
@@ -83,16 +87,27 @@ def source_digest(dirs=None) -> str:
     return h.hexdigest()
 
 
-def _versions() -> dict[str, str]:
+@functools.lru_cache(maxsize=1)
+def _package_digest() -> str:
+    return source_digest(_package_dirs(SOURCE_PACKAGES))
+
+
+@functools.lru_cache(maxsize=1)
+def _installed_versions() -> tuple[tuple[str, str], ...]:
     from importlib.metadata import PackageNotFoundError, version
 
-    out = {}
+    out = []
     for dist in VERSIONED:
         try:
-            out[dist] = version(dist)
+            out.append((dist, version(dist)))
         except PackageNotFoundError:
-            out[dist] = ""
-    return out
+            out.append((dist, ""))
+    return tuple(out)
+
+
+def _versions() -> dict[str, str]:
+    """The installed versions of :data:`VERSIONED` (looked up once per process)."""
+    return dict(_installed_versions())
 
 
 def _compiler_id() -> str:
