@@ -6,8 +6,8 @@ warm-up run first), repeated ``--repeat`` times; the medians are printed.
 1. **Phase breakdown** of ``fig9`` and ``thermal_spiral``, timed inside the
    child around the functions :func:`rotorcosim.cosim.run.run_scenario` calls:
    ``import`` (the command line's modules), ``setup`` (scenario, FMU lookup,
-   instantiation), ``loop`` (:meth:`Execution.run`), ``write`` (results.csv and
-   results.h5), ``summary`` (signal statistics and the scenario's summary hook),
+   instantiation), ``loop`` (:meth:`Execution.run`), ``write`` (results.h5, and
+   results.csv as far as it is not written on another core meanwhile), ``summary`` (signal statistics and the scenario's summary hook),
    ``plots`` (the PNGs) and the rest (summary.json, printing).
 2. **Fixed cost**: the whole process of a 100-step fig9 (summary and plots
    included) over the whole process of ``python -c "import numpy, fmpy"``;
@@ -70,8 +70,13 @@ def child_phases(scenario: str, out: str) -> None:
             marks["loop_end"] = time.perf_counter()
 
     execution.Execution.run = run_loop
-    for name in ("write_csv", "write_hdf5"):
-        setattr(run_mod, name, timed(getattr(run_mod, name), "write"))
+    for name in ("write_csv", "write_csv_aside", "write_hdf5"):  # as far as the version has them
+        if hasattr(run_mod, name):
+            setattr(run_mod, name, timed(getattr(run_mod, name), "write"))
+    from rotorcosim.cosim import results as results_mod
+
+    if hasattr(results_mod, "CsvWrite"):  # the wait for a CSV written on another core
+        results_mod.CsvWrite.wait = timed(results_mod.CsvWrite.wait, "write")
     run_mod.signal_statistics = timed(run_mod.signal_statistics, "summary")
     hook_of = run_mod._summary_hook
     run_mod._summary_hook = lambda scn: (None if (h := hook_of(scn)) is None

@@ -35,14 +35,16 @@ import csv
 import json
 import math
 import os
+import signal
 import tempfile
+import threading
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterator, Mapping
 
 import numpy as np
 
-__all__ = ["Results", "atomic_write", "write_csv", "write_hdf5", "write_summary",
+__all__ = ["Results", "atomic_write", "write_csv", "write_csv_aside", "write_hdf5", "write_summary",
            "read_csv", "read_hdf5", "signal_statistics", "amplitude_spectrum",
            "StreamWriter", "CsvStream", "Hdf5Stream", "RunningStatistics"]
 
@@ -189,6 +191,58 @@ def write_csv(results: Results, path: str | os.PathLike) -> None:
         w = csv.writer(fh, lineterminator="\n")
         w.writerow(("time",) + results.names)
         _write_csv_blocks(fh, results.time, results.values)
+
+
+class CsvWrite:
+    """A :func:`write_csv` started by :func:`write_csv_aside`; :meth:`wait` finishes it."""
+
+    def __init__(self, path: Path, pid: int | None = None, pipe: int | None = None):
+        self.path, self._pid, self._pipe = path, pid, pipe
+
+    def wait(self) -> None:
+        """Wait for the writer; raise ``OSError`` naming the file if it failed."""
+        if self._pid is None:
+            return
+        pid, self._pid = self._pid, None
+        with os.fdopen(self._pipe, "rb") as fh:
+            message = fh.read().decode(errors="replace")
+        _, status = os.waitpid(pid, 0)
+        if os.waitstatus_to_exitcode(status) != 0:
+            raise OSError(f"{self.path}: writing the CSV failed ({message or status})")
+
+
+def write_csv_aside(results: Results, path: str | os.PathLike) -> CsvWrite:
+    """Write ``results.csv`` in a forked process while the caller goes on; ``.wait()`` joins.
+
+    Formatting every number as text is the costly part of writing results;
+    on a second core it runs while the caller writes HDF5, the summary and
+    the figures. The file is the same as :func:`write_csv`'s (that function
+    writes it, atomically); an interrupt (SIGINT) does not stop it, and if the
+    caller fails before :meth:`CsvWrite.wait` the file is still completed. Where
+    ``fork`` is not available or other threads run in the process, it is
+    written here and now.
+    """
+    path = Path(path)
+    if not (hasattr(os, "fork") and os.name == "posix") or threading.active_count() > 1:
+        write_csv(results, path)
+        return CsvWrite(path)
+    read_end, write_end = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: write, report, leave without running the parent's exit code
+        code = 1
+        try:
+            # an interrupt stops the run, not the writing of the results it has
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+            os.close(read_end)
+            write_csv(results, path)
+            code = 0
+        except BaseException as exc:  # noqa: BLE001 - reported to the parent
+            with contextlib.suppress(Exception):
+                os.write(write_end, f"{type(exc).__name__}: {exc}".encode()[:4000])
+        finally:
+            os._exit(code)
+    os.close(write_end)
+    return CsvWrite(path, pid, read_end)
 
 
 def _json_default(o):

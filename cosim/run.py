@@ -28,7 +28,7 @@ from .results import (
     Results,
     read_hdf5,
     signal_statistics,
-    write_csv,
+    write_csv_aside,
     write_hdf5,
     write_summary,
 )
@@ -266,8 +266,9 @@ def run_scenario(scenario: str | Path | Scenario, *, out_dir: str | Path,
     else:
         results = execute_scenario(scn, quiet=quiet, fmu_resolver=fmu_resolver)
     out.mkdir(parents=True, exist_ok=True)
+    csv_job = None
     if streamed is None:
-        write_csv(results, files["csv"])
+        csv_job = write_csv_aside(results, files["csv"])  # formatted on another core
         write_hdf5(results, files["hdf5"])
         reached = float(results.time[-1]) if len(results) else None
         signals = signal_statistics(results)
@@ -305,6 +306,8 @@ def run_scenario(scenario: str | Path | Scenario, *, out_dir: str | Path,
         except Exception as exc:  # a figure must not lose the results
             summary["plot_error"] = f"{type(exc).__name__}: {exc}"
     files["summary"] = out / "summary.json"
+    if csv_job is not None:
+        csv_job.wait()
     write_summary(summary, files["summary"])
     report = getattr(results, "report", None)
     if report is not None and report.interrupted:
