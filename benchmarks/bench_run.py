@@ -111,8 +111,8 @@ def _phases(scenario: str, folder: Path) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])["phases"]
 
 
-def _process(cmd: list[str]) -> tuple[float, float]:
-    """(wall seconds, peak RSS in MB) of one child process."""
+def _process(cmd: list[str]) -> tuple[float, float, float]:
+    """(wall seconds, peak RSS in MB, CPU seconds user + system) of one child process."""
     t = time.perf_counter()
     p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     _, status, usage = os.wait4(p.pid, 0)
@@ -122,7 +122,7 @@ def _process(cmd: list[str]) -> tuple[float, float]:
     p.stderr.close()
     if p.returncode not in (0, 1):
         raise RuntimeError(f"{' '.join(cmd)} failed ({p.returncode}): {err[-2000:]}")
-    return wall, usage.ru_maxrss / 1024.0
+    return wall, usage.ru_maxrss / 1024.0, usage.ru_utime + usage.ru_stime
 
 
 def fig9_file(folder: Path, stop: float) -> Path:
@@ -164,24 +164,28 @@ def main(argv=None) -> int:
             med = {p: statistics.median(r[p] for r in runs) for p in PHASES}
             total = statistics.median(sum(r.values()) for r in runs)
             print(f"  {scn:<16}" + "".join(f"{med[p]:9.3f}" for p in PHASES) + f"{total:9.3f}")
-        samples: dict[str, list[tuple[float, float]]] = {k: [] for k in
-                                                          ("base", *files)}
+        samples: dict[str, list[tuple[float, float, float]]] = {k: [] for k in
+                                                                 ("base", *files)}
         for _ in range(args.repeat):  # interleaved, so slow spells of the machine hit all
             samples["base"].append(_process([sys.executable, "-c", "import numpy, fmpy"]))
             for label, path in files.items():
                 samples[label].append(_process(rc + ["run", str(path), "--out",
                                                      str(folder / "o"), "-q"]))
-        wall = {k: statistics.median(w for w, _ in v) for k, v in samples.items()}
-        rss = {k: statistics.median(m for _, m in v) for k, v in samples.items()}
+        wall = {k: statistics.median(x[0] for x in v) for k, v in samples.items()}
+        rss = {k: statistics.median(x[1] for x in v) for k, v in samples.items()}
+        cpu = {k: statistics.median(x[2] for x in v) for k, v in samples.items()}
         fixed = wall["100 steps"] / wall["base"]
         per_s = (wall["1.2 s"] - wall["0.3 s"]) / 0.9
         growth = rss["1.2 s"] - rss["0.3 s"]
-        print(f"\nwhole process, median of {args.repeat} (wall s / peak RSS MB):")
+        print(f"\nwhole process, median of {args.repeat} (wall s / peak RSS MB / CPU s; "
+              "CPU time depends less on the load of a shared machine):")
         for k in samples:
-            print(f"  {k:<22}{wall[k]:8.3f} s {rss[k]:8.1f} MB")
-        print("\ngoals:")
-        print(f"  fixed cost            {fixed:6.2f} x import numpy, fmpy   (goal <= 3.5)")
-        print(f"  cost per simulated s  {per_s:6.3f} s                      (goal <= 0.8)")
+            print(f"  {k:<22}{wall[k]:8.3f} s {rss[k]:8.1f} MB {cpu[k]:8.3f} s CPU")
+        print("\ngoals (wall time; in CPU time in brackets):")
+        print(f"  fixed cost            {fixed:6.2f} x import numpy, fmpy   (goal <= 3.5)"
+              f"   [{cpu['100 steps'] / cpu['base']:.2f} x]")
+        print(f"  cost per simulated s  {per_s:6.3f} s                      (goal <= 0.8)"
+              f"   [{(cpu['1.2 s'] - cpu['0.3 s']) / 0.9:.3f} s]")
         print(f"  memory 1.2 s - 0.3 s  {growth:6.1f} MB                     (goal <= 5)")
         print(f"  whole fig9 (0.3 s)    {wall['0.3 s']:6.3f} s                      "
               "(goal <= 1.0 on a quiet machine)")
