@@ -454,9 +454,44 @@ def parse_scenario(text: str, *, origin: str = "<scenario>",
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(origin, "", f"not valid TOML ({exc})") from None
     P.keys(data, "", _TOP, required=("experiment", "components"))
-
-    # [experiment]
     ex = P.table(data["experiment"], "experiment")
+    frame, algorithm = _parse_frame(P, ex)
+    components = _parse_components(P, data, frame)
+    order = _parse_order(P, ex, components)
+    options = _experiment_options(P, ex, algorithm, frame.step, frame.dt, components)
+    connections = _parse_connections(P, data, components)
+    events = _parse_events(P, data, components, frame)
+    initial = P.values(data.get("initial", {}), "initial", components)
+    outputs = _parse_outputs(P, data, components, frame)
+    summary = _parse_summary(P, data)
+    plots = _parse_plots(P, data, components)
+    sname = data.get("name", name or Path(origin).stem)
+    P.string(sname, "name")
+    desc = P.string(data.get("description", ""), "description")
+    return Scenario(
+        name=sname, origin=origin, text=text,
+        experiment=ExperimentSpec(frame.stop, frame.step, frame.start, algorithm,  # type: ignore[arg-type]
+                                  order, **options),
+        components=components, connections=tuple(connections), events=tuple(events),
+        initial=initial, outputs=outputs, summary=summary, plots=plots,
+        description=desc, base_dir=Path(base_dir) if base_dir is not None else None,
+    )
+
+
+@dataclass(frozen=True)
+class _Frame:
+    """The run's time frame, in seconds and in ticks."""
+
+    start: float
+    stop: float
+    step: float
+    t0: int
+    t1: int
+    dt: int
+
+
+def _parse_frame(P: "_Parser", ex: Mapping[str, Any]) -> tuple[_Frame, str]:
+    """``[experiment]``: start, stop, step (whole steps) and the algorithm name."""
     P.keys(ex, "experiment", _EXPERIMENT, required=("stop_time", "step"))
     start = P.number(ex.get("start_time", 0.0), "experiment.start_time")
     stop = P.number(ex["stop_time"], "experiment.stop_time")
@@ -477,8 +512,14 @@ def parse_scenario(text: str, *, origin: str = "<scenario>",
     if algorithm not in ALGORITHMS:
         raise P.err("experiment.algorithm",
                     f"expected one of {list(ALGORITHMS)}, found {algorithm!r}")
+    return _Frame(start, stop, step, t0, t1, dt), algorithm
 
-    # [components.*]
+
+def _parse_components(P: "_Parser", data: Mapping[str, Any],
+                      frame: _Frame) -> dict[str, "ComponentSpec"]:
+    """``[components.*]``: FMU, parameters, step ratio and build options of each."""
+    start, stop, step, t0, t1, dt = (frame.start, frame.stop, frame.step, frame.t0, frame.t1,
+                                     frame.dt)
     comps_raw = P.table(data["components"], "components")
     if not comps_raw:
         raise P.err("components", "expected at least one component")
@@ -504,7 +545,11 @@ def parse_scenario(text: str, *, origin: str = "<scenario>",
                         f"component's steps ({ratio} x {step!r} s), found {ratio}")
         build = P.table(c.get("build", {}), f"{key}.build")
         components[cname] = ComponentSpec(cname, fmu, params, ratio, build)
+    return components
 
+
+def _parse_order(P: "_Parser", ex: Mapping[str, Any], components) -> tuple[str, ...] | None:
+    """``experiment.order``: every component once, or none."""
     order = ex.get("order")
     if order is not None:
         if not isinstance(order, list) or not all(isinstance(o, str) for o in order):
@@ -513,10 +558,11 @@ def parse_scenario(text: str, *, origin: str = "<scenario>",
             raise P.err("experiment.order",
                         f"expected each of {list(components)} exactly once, found {order!r}")
         order = tuple(order)
+    return order
 
-    options = _experiment_options(P, ex, algorithm, step, dt, components)
 
-    # [[connections]]
+def _parse_connections(P: "_Parser", data: Mapping[str, Any], components) -> list:
+    """``[[connections]]``: from, to, factor and offset of each."""
     conns_raw = data.get("connections", [])
     if not isinstance(conns_raw, list):
         raise P.err("connections", f"expected an array of tables [[connections]], found "
@@ -531,8 +577,12 @@ def parse_scenario(text: str, *, origin: str = "<scenario>",
         factor = P.number(c["factor"], f"{key}.factor") if "factor" in c else None
         offset = P.number(c.get("offset", 0.0), f"{key}.offset")
         connections.append(ConnectionSpec(src, dst, factor, offset, i))
+    return connections
 
-    # [[events]]
+
+def _parse_events(P: "_Parser", data: Mapping[str, Any], components, frame: _Frame) -> list:
+    """``[[events]]``: values set at communication points of the components they touch."""
+    start, stop, step, t0, dt = frame.start, frame.stop, frame.step, frame.t0, frame.dt
     ev_raw = data.get("events", [])
     if not isinstance(ev_raw, list):
         raise P.err("events", f"expected an array of tables [[events]], found {_kind(ev_raw)}")
@@ -560,10 +610,13 @@ def parse_scenario(text: str, *, origin: str = "<scenario>",
                             f"expected the event time to be a communication point of "
                             f"{comp.name} (step_ratio {comp.step_ratio}), found {t!r}")
         events.append(EventSpec(t, values, i))
+    return events
 
-    initial = P.values(data.get("initial", {}), "initial", components)
 
-    # [outputs]
+def _parse_outputs(P: "_Parser", data: Mapping[str, Any], components,
+                   frame: _Frame) -> "OutputSpec":
+    """``[outputs]``: recorded variables, interval, streaming."""
+    step, dt = frame.step, frame.dt
     out = P.table(data.get("outputs", {}), "outputs")
     P.keys(out, "outputs", _OUTPUTS)
     variables = None
@@ -589,8 +642,11 @@ def parse_scenario(text: str, *, origin: str = "<scenario>",
     chunk = P.integer(out.get("chunk", 4096), "outputs.chunk", minimum=1)
     if "chunk" in out and not stream:
         raise P.err("outputs.chunk", "applies only with stream = true")
+    return OutputSpec(variables, interval, stream, chunk)
 
-    # [summary]
+
+def _parse_summary(P: "_Parser", data: Mapping[str, Any]) -> "SummarySpec | None":
+    """``[summary]``: the hook ``package.module:function`` and its options."""
     summary = None
     if "summary" in data:
         s = P.table(data["summary"], "summary")
@@ -599,8 +655,11 @@ def parse_scenario(text: str, *, origin: str = "<scenario>",
         if not re.match(r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$", fn):
             raise P.err("summary.function", f"expected 'package.module:function', found {fn!r}")
         summary = SummarySpec(fn, P.table(s.get("options", {}), "summary.options"))
+    return summary
 
-    # [plots]
+
+def _parse_plots(P: "_Parser", data: Mapping[str, Any], components) -> "PlotSpec | None":
+    """``[plots]``: orbit, TDB, clearance, angle and force of the standard figures."""
     plots = None
     if "plots" in data:
         p = P.table(data["plots"], "plots")
@@ -624,19 +683,7 @@ def parse_scenario(text: str, *, origin: str = "<scenario>",
             angle=P.variable(p["angle"], "plots.angle", components) if "angle" in p else None,
             force=P.variable(p["force"], "plots.force", components) if "force" in p else None,
         )
-
-    sname = data.get("name", name or Path(origin).stem)
-    P.string(sname, "name")
-    desc = P.string(data.get("description", ""), "description")
-    return Scenario(
-        name=sname, origin=origin, text=text,
-        experiment=ExperimentSpec(stop, step, start, algorithm, order,  # type: ignore[arg-type]
-                                  **options),
-        components=components, connections=tuple(connections), events=tuple(events),
-        initial=initial, outputs=OutputSpec(variables, interval, stream, chunk), summary=summary,
-        plots=plots,
-        description=desc, base_dir=Path(base_dir) if base_dir is not None else None,
-    )
+    return plots
 
 
 def save_scenario(path: str | os.PathLike, data: Mapping[str, Any]) -> None:
