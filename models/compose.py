@@ -29,7 +29,7 @@ from typing import Iterable, Mapping, Sequence
 
 import casadi as ca
 
-from .component import Component, ComponentError, Input, Output, Parameter, State
+from .component import Component, ComponentError, Output, Parameter, State
 
 __all__ = ["compose"]
 
@@ -85,8 +85,67 @@ def compose(
         raise ComponentError(
             f"{name}: at most one clocked (discrete-time) component can be composed, found {clocked}"
         )
+    driven = _driven_inputs(name, insts, connections)
+    pname = (lambda inst, v: v) if flatten_names else _composite_name
 
-    # --- connections -------------------------------------------------------
+    t = S.sym("time")
+    syms, params, states, dstates = _instance_symbols(S, insts)
+    free = _free_inputs(name, insts, driven, inputs)
+    u_free = {key: S.sym(f"{key[0]}_u{key[1]}") for key in free}
+    comp_inputs = [replace(insts[i].inputs[j], name=pname(i, insts[i].inputs[j].name))
+                   for i, j in free]
+
+    graph = _Dataflow(name, S, t, insts, syms, driven, u_free)
+    for inst in insts:
+        for k in range(insts[inst].n_y):
+            graph.output_of(inst, k)
+    # outputs that were evaluated with placeholder inputs are exact because they
+    # do not depend on inputs; now evaluate the dynamics with real inputs
+    ode, upd = [], []
+    for inst, c in insts.items():
+        x, xd, p = syms[inst]
+        u = _vcat(S, graph.inputs_of(inst))
+        ode.append(c.f(t, x, xd, u, p))
+        upd.append(c.h(t, x, xd, u, p))
+
+    out_keys = _output_keys(name, insts, outputs)
+    comp_outputs = [Output(pname(i, insts[i].outputs[k].name), insts[i].outputs[k].unit,
+                           insts[i].outputs[k].description) for i, k in out_keys]
+    y = _vcat(S, [graph.y_val[i][k] for i, k in out_keys])
+
+    names = [o.name for o in comp_outputs] + [i.name for i in comp_inputs]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise ComponentError(f"{name}: port names are not unique: {dup} (use flatten_names=False)")
+
+    x = _vcat(S, [syms[inst][0] for inst in insts])
+    xd = _vcat(S, [syms[inst][1] for inst in insts])
+    p = _vcat(S, [syms[inst][2] for inst in insts])
+    u = _vcat(S, [u_free[key] for key in free])
+    args, argn = [t, x, xd, u, p], ["t", "x", "xd", "u", "p"]
+    f = ca.Function(f"{name}_ode", args, [_vcat(S, ode)], argn, ["xdot"])
+    g = ca.Function(f"{name}_out", args, [y], argn, ["y"])
+    h = ca.Function(f"{name}_upd", args, [_vcat(S, upd)], argn, ["xd_next"])
+
+    if u.numel():
+        jac = ca.jacobian(y, u).sparsity()
+        comp_outputs = [replace(o, depends_on=tuple(j for j in range(u.numel()) if jac.has_nz(k, j)))
+                        for k, o in enumerate(comp_outputs)]
+    clock = None
+    if clocked:
+        c0 = insts[clocked[0]]
+        clock = replace(c0.clock, period_parameter=_composite_name(clocked[0], c0.clock.period_parameter))
+    return Component(
+        name=name, description=description or f"composition of {', '.join(insts)}",
+        parameters=tuple(params), inputs=tuple(comp_inputs), outputs=tuple(comp_outputs),
+        states=tuple(states), discrete_states=tuple(dstates), clock=clock,
+        f=f, g=g, h=h, sym=sym,
+    )
+
+
+def _driven_inputs(name: str, insts: Mapping[str, Component],
+                   connections: Iterable[Sequence[str]]) -> dict[tuple[str, int], tuple[str, int]]:
+    """``{(instance, input index): (instance, output index)}`` of the connections, checked."""
     driven: dict[tuple[str, int], tuple[str, int]] = {}
     for conn in connections:
         if len(conn) != 2:
@@ -110,136 +169,103 @@ def compose(
         if (di, dj) in driven:
             raise ComponentError(f"{name}: input {dst} is driven twice")
         driven[(di, dj)] = (si, so)
+    return driven
 
-    pname = (lambda inst, v: v) if flatten_names else _composite_name
 
-    # --- composite symbols ------------------------------------------------
-    t = S.sym("time")
+def _instance_symbols(S, insts: Mapping[str, Component]):
+    """Fresh state, discrete-state and parameter symbols per instance, and the
+    composite's parameters and states named ``instance.name``."""
     syms = {}
     params: list[Parameter] = []
     states: list[State] = []
     dstates: list[State] = []
-    xs, xds, ps = [], [], []
     for inst, c in insts.items():
-        _, x, xd, _, p = c.symbols()
-        x = S.sym(f"{inst}_x", c.n_x)
-        xd = S.sym(f"{inst}_xd", c.n_xd)
-        p = S.sym(f"{inst}_p", c.n_p)
-        syms[inst] = (x, xd, p)
-        xs.append(x)
-        xds.append(xd)
-        ps.append(p)
+        syms[inst] = (S.sym(f"{inst}_x", c.n_x), S.sym(f"{inst}_xd", c.n_xd),
+                      S.sym(f"{inst}_p", c.n_p))
         params += [replace(q, name=_composite_name(inst, q.name)) for q in c.parameters]
         states += [replace(s, name=_composite_name(inst, s.name)) for s in c.states]
         dstates += [replace(s, name=_composite_name(inst, s.name)) for s in c.discrete_states]
+    return syms, params, states, dstates
 
+
+def _free_inputs(name: str, insts: Mapping[str, Component], driven,
+                 inputs: Sequence[str] | None) -> list[tuple[str, int]]:
+    """The unconnected inputs, in instance order or in the order ``inputs`` gives."""
     free = [(inst, j) for inst, c in insts.items() for j in range(c.n_u)
             if (inst, j) not in driven]
-    if inputs is not None:
-        order = []
-        for port in inputs:
-            i, v = _split(port, "composite input")
-            key = (i, insts[i].index("inputs", v))
-            if key not in free:
-                raise ComponentError(f"{name}: {port} is connected and cannot be a composite input")
-            order.append(key)
-        if set(order) != set(free):
-            missing = [f"{i}.{insts[i].inputs[j].name}" for i, j in free if (i, j) not in order]
-            raise ComponentError(f"{name}: unconnected inputs not listed as composite inputs: {missing}")
-        free = order
-    u_free = {key: S.sym(f"{key[0]}_u{key[1]}") for key in free}
-    comp_inputs = [replace(insts[i].inputs[j], name=pname(i, insts[i].inputs[j].name))
-                   for i, j in free]
+    if inputs is None:
+        return free
+    order = []
+    for port in inputs:
+        i, v = _split(port, "composite input")
+        key = (i, insts[i].index("inputs", v))
+        if key not in free:
+            raise ComponentError(f"{name}: {port} is connected and cannot be a composite input")
+        order.append(key)
+    if set(order) != set(free):
+        missing = [f"{i}.{insts[i].inputs[j].name}" for i, j in free if (i, j) not in order]
+        raise ComponentError(f"{name}: unconnected inputs not listed as composite inputs: {missing}")
+    return order
 
-    # --- outputs in dependency order ---------------------------------------
-    y_val: dict[str, object] = {}
-    u_val: dict[str, list] = {}
-    visiting: list[str] = []
 
-    def inputs_of(inst):
-        if inst in u_val:
-            return u_val[inst]
-        c = insts[inst]
+def _output_keys(name: str, insts: Mapping[str, Component],
+                 outputs: Sequence[str] | None) -> list[tuple[str, int]]:
+    """``(instance, output index)`` of the composite outputs (default: all)."""
+    if outputs is None:
+        return [(i, k) for i, c in insts.items() for k in range(c.n_y)]
+    keys = []
+    for port in outputs:
+        i, v = _split(port, "composite output")
+        if i not in insts:
+            raise ComponentError(f"{name}: output {port}: no instance {i!r}")
+        keys.append((i, insts[i].index("outputs", v)))
+    return keys
+
+
+class _Dataflow:
+    """Outputs and inputs of the instances, evaluated in dependency order.
+
+    An instance's outputs are evaluated once; those with direct feedthrough pull
+    their inputs (the outputs of the instances that drive them) first, and a
+    cycle of such pulls is an algebraic loop.
+    """
+
+    def __init__(self, name, S, t, insts, syms, driven, u_free):
+        self.name, self.S, self.t = name, S, t
+        self.insts, self.syms, self.driven, self.u_free = insts, syms, driven, u_free
+        self.y_val: dict[str, list] = {}
+        self.u_val: dict[str, list] = {}
+        self.visiting: list[str] = []
+
+    def inputs_of(self, inst: str) -> list:
+        if inst in self.u_val:
+            return self.u_val[inst]
+        c = self.insts[inst]
         vals = []
         for j in range(c.n_u):
-            if (inst, j) in u_free:
-                vals.append(u_free[(inst, j)])
+            if (inst, j) in self.u_free:
+                vals.append(self.u_free[(inst, j)])
             else:
-                si, so = driven[(inst, j)]
-                vals.append(output_of(si, so, via=f"{inst}.{c.inputs[j].name}"))
-        u_val[inst] = vals
+                vals.append(self.output_of(*self.driven[(inst, j)]))
+        self.u_val[inst] = vals
         return vals
 
-    def output_of(inst, k, via):
-        if inst in y_val:
-            return y_val[inst][k]
-        c = insts[inst]
+    def output_of(self, inst: str, k: int):
+        if inst in self.y_val:
+            return self.y_val[inst][k]
+        c = self.insts[inst]
         if any(c.outputs[o].depends_on for o in range(c.n_y)):
-            if inst in visiting:
-                loop = " -> ".join(visiting + [inst])
-                raise ComponentError(f"{name}: algebraic loop through direct feedthrough: {loop}")
-            visiting.append(inst)
-            u = inputs_of(inst)
-            visiting.pop()
+            if inst in self.visiting:
+                loop = " -> ".join(self.visiting + [inst])
+                raise ComponentError(f"{self.name}: algebraic loop through direct feedthrough: {loop}")
+            self.visiting.append(inst)
+            u = self.inputs_of(inst)
+            self.visiting.pop()
         else:
-            u = [S.zeros(1) for _ in range(c.n_u)]  # outputs do not depend on inputs
-        x, xd, p = syms[inst]
-        y_val[inst] = ca.vertsplit(c.g(t, x, xd, _vcat(S, u), p)) if c.n_y else []
-        return y_val[inst][k]
-
-    for inst in insts:
-        for k in range(insts[inst].n_y):
-            output_of(inst, k, via=None)
-    # outputs that were evaluated with placeholder inputs are exact because they
-    # do not depend on inputs; now evaluate the dynamics with real inputs
-    ode, upd = [], []
-    for inst, c in insts.items():
-        x, xd, p = syms[inst]
-        u = _vcat(S, inputs_of(inst))
-        ode.append(c.f(t, x, xd, u, p))
-        upd.append(c.h(t, x, xd, u, p))
-
-    if outputs is None:
-        out_keys = [(i, k) for i, c in insts.items() for k in range(c.n_y)]
-    else:
-        out_keys = []
-        for port in outputs:
-            i, v = _split(port, "composite output")
-            if i not in insts:
-                raise ComponentError(f"{name}: output {port}: no instance {i!r}")
-            out_keys.append((i, insts[i].index("outputs", v)))
-    comp_outputs = [Output(pname(i, insts[i].outputs[k].name), insts[i].outputs[k].unit,
-                           insts[i].outputs[k].description) for i, k in out_keys]
-    y = _vcat(S, [y_val[i][k] for i, k in out_keys])
-
-    names = [o.name for o in comp_outputs] + [i.name for i in comp_inputs]
-    dup = sorted({n for n in names if names.count(n) > 1})
-    if dup:
-        raise ComponentError(f"{name}: port names are not unique: {dup} (use flatten_names=False)")
-
-    x = _vcat(S, xs)
-    xd = _vcat(S, xds)
-    p = _vcat(S, ps)
-    u = _vcat(S, [u_free[key] for key in free])
-    args, argn = [t, x, xd, u, p], ["t", "x", "xd", "u", "p"]
-    f = ca.Function(f"{name}_ode", args, [_vcat(S, ode)], argn, ["xdot"])
-    g = ca.Function(f"{name}_out", args, [y], argn, ["y"])
-    h = ca.Function(f"{name}_upd", args, [_vcat(S, upd)], argn, ["xd_next"])
-
-    if u.numel():
-        jac = ca.jacobian(y, u).sparsity()
-        comp_outputs = [replace(o, depends_on=tuple(j for j in range(u.numel()) if jac.has_nz(k, j)))
-                        for k, o in enumerate(comp_outputs)]
-    clock = None
-    if clocked:
-        c0 = insts[clocked[0]]
-        clock = replace(c0.clock, period_parameter=_composite_name(clocked[0], c0.clock.period_parameter))
-    return Component(
-        name=name, description=description or f"composition of {', '.join(insts)}",
-        parameters=tuple(params), inputs=tuple(comp_inputs), outputs=tuple(comp_outputs),
-        states=tuple(states), discrete_states=tuple(dstates), clock=clock,
-        f=f, g=g, h=h, sym=sym,
-    )
+            u = [self.S.zeros(1) for _ in range(c.n_u)]  # outputs do not depend on inputs
+        x, xd, p = self.syms[inst]
+        self.y_val[inst] = ca.vertsplit(c.g(self.t, x, xd, _vcat(self.S, u), p)) if c.n_y else []
+        return self.y_val[inst][k]
 
 
 def _vcat(S, items):
