@@ -4,7 +4,9 @@ A mass on a ground spring that hits a rigid wall through a Hertz contact: the
 simplest stiff contact split across two components (and so two FMUs), the
 test bed of the adaptive and iterative master algorithms. A massless spring
 between two rotors: outputs that depend directly on the inputs, the test bed of
-the masters' feedthrough ordering.
+the masters' feedthrough ordering. Components that fail on purpose (an output
+that turns NaN, a state that blows up in finite time) and a first-order lag: the
+test bed of the masters' failure handling.
 
 Example
 -------
@@ -21,7 +23,8 @@ import casadi as ca
 
 from .component import Component, ComponentBuilder
 
-__all__ = ["spring_mass_body", "hertz_wall", "rotor_spring"]
+__all__ = ["spring_mass_body", "hertz_wall", "rotor_spring", "nan_after", "first_order_lag",
+           "blowup"]
 
 
 def spring_mass_body(name: str = "wall_body") -> Component:
@@ -73,4 +76,37 @@ def rotor_spring(name: str = "spring") -> Component:
     b.output("f1y", k * (y2 - y1), unit="N")
     b.output("f2x", -k * (x2 - x1), unit="N")
     b.output("f2y", -k * (y2 - y1), unit="N")
+    return b.build()
+
+
+def nan_after() -> Component:
+    """``y = sqrt(T - t)`` (``T`` = 3.05 ms): an output that turns NaN after ``T``."""
+    b = ComponentBuilder("root", description="output that turns NaN")
+    T = b.parameter("T", 3.05e-3, unit="s")
+    x = b.state("x")
+    b.der(x, 0.0 * x)
+    b.output("y", ca.sqrt(T - b.time))
+    return b.build()
+
+
+def first_order_lag() -> Component:
+    """``z' = (u - z) / tau`` (``tau`` = 1 ms); input ``u``, output ``z``."""
+    b = ComponentBuilder("lag", description="first-order lag")
+    tau = b.parameter("tau", 1e-3, unit="s")
+    u = b.input("u")
+    z = b.state("z_state")
+    b.der(z, (u - z) / tau)
+    b.output("z", z)
+    return b.build()
+
+
+def blowup(*, with_input: bool = False) -> Component:
+    """``x' = a x^2`` from ``x0 = 2`` (``a`` = 50 1/s): finite-time blow-up at
+    ``t* = 1 / (a x0)`` = 10 ms; ``with_input`` adds an input ``u`` that does not act."""
+    b = ComponentBuilder("blowup", description="finite-time blow-up")
+    a = b.parameter("a", 50.0, unit="1/s")
+    u = b.input("u") if with_input else None
+    x = b.state("x", start=2.0)
+    b.der(x, a * x * x if u is None else a * x * x + 0.0 * u)
+    b.output("y", x)
     return b.build()

@@ -9,7 +9,6 @@ components whose output turns NaN or whose state blows up mid-run.
 
 from __future__ import annotations
 
-import casadi as ca
 import numpy as np
 import pytest
 
@@ -23,7 +22,7 @@ from mock_slave import MockSlave
 from rotorcosim.cosim.slaves import SlaveError
 from rotorcosim.cosim.system import System
 from rotorcosim.fmus import build_fmu
-from rotorcosim.models.component import ComponentBuilder
+from rotorcosim.models.examples import blowup, first_order_lag, nan_after
 from rotorcosim.models.examples import rotor_spring as spring
 from rotorcosim.models.jeffcott import jeffcott
 
@@ -35,42 +34,12 @@ CONNECTIONS = [("a.x", "s.x1"), ("a.y", "s.y1"), ("b.x", "s.x2"), ("b.y", "s.y2"
 RECORDED = ["a.x", "b.y", "s.f1x", "s.f2y", "s.x1", "a.fx", "b.vx", "a.beta"]
 
 
-def root():
-    """y = sqrt(T - t): NaN after t = T."""
-    b = ComponentBuilder("root", description="output that turns NaN")
-    T = b.parameter("T", 3.05e-3, unit="s")
-    x = b.state("x")
-    b.der(x, 0.0 * x)
-    b.output("y", ca.sqrt(T - b.time))
-    return b.build()
-
-
-def blowup():
-    """x' = a x^2 from x0 = 2: finite-time blow-up at t* = 1 / (a x0) = 0.01 s."""
-    b = ComponentBuilder("blowup", description="finite-time blow-up")
-    a = b.parameter("a", 50.0, unit="1/s")
-    u = b.input("u")
-    x = b.state("x", start=2.0)
-    b.der(x, a * x * x + 0.0 * u)
-    b.output("y", x)
-    return b.build()
-
-
-def lag():
-    b = ComponentBuilder("lag", description="first-order lag")
-    tau = b.parameter("tau", 1e-3, unit="s")
-    u = b.input("u")
-    z = b.state("z_state")
-    b.der(z, (u - z) / tau)
-    b.output("z", z)
-    return b.build()
-
-
 @pytest.fixture(scope="module")
 def paths():
     return {"jeffcott": build_fmu(jeffcott(), n_substeps=2), "spring": build_fmu(spring()),
-            "root": build_fmu(root(), n_substeps=1), "blowup": build_fmu(blowup(), n_substeps=1),
-            "lag": build_fmu(lag(), n_substeps=1)}
+            "root": build_fmu(nan_after(), n_substeps=1),
+            "blowup": build_fmu(blowup(with_input=True), n_substeps=1),
+            "lag": build_fmu(first_order_lag(), n_substeps=1)}
 
 
 def rotors(paths, ratios):

@@ -9,7 +9,6 @@ communication step, and second order with input derivatives.
 
 from __future__ import annotations
 
-import casadi as ca
 import numpy as np
 import pytest
 from fmpy import extract, read_model_description
@@ -17,8 +16,8 @@ from fmpy.fmi2 import FMU2Slave
 
 from rotorcosim.cosim.engine import fastpath as fp
 from rotorcosim.fmus import build_fmu
-from rotorcosim.models.component import ComponentBuilder
 from rotorcosim.models.compose import compose
+from rotorcosim.models.examples import blowup, first_order_lag, nan_after
 from rotorcosim.models.examples import rotor_spring as spring
 from rotorcosim.models.jeffcott import jeffcott
 from rotorcosim.models.simulate import simulate
@@ -27,42 +26,13 @@ COUPLING = [("a.x", "s.x1"), ("a.y", "s.y1"), ("b.x", "s.x2"), ("b.y", "s.y2"),
             ("s.f1x", "a.fx"), ("s.f1y", "a.fy"), ("s.f2x", "b.fx"), ("s.f2y", "b.fy")]
 
 
-def blowup():
-    """x' = a x^2, x(0) = x0: finite-time blow-up at t* = 1 / (a x0)."""
-    b = ComponentBuilder("blowup", description="finite-time blow-up")
-    a = b.parameter("a", 50.0, unit="1/s")
-    x = b.state("x", start=2.0)
-    b.der(x, a * x * x)
-    b.output("y", x)
-    return b.build()
-
-
-def root():
-    """y = sqrt(T - t): NaN after t = T."""
-    b = ComponentBuilder("root", description="output that turns NaN")
-    T = b.parameter("T", 3.05e-3, unit="s")
-    x = b.state("x")
-    b.der(x, 0.0 * x)
-    b.output("y", ca.sqrt(T - b.time))
-    return b.build()
-
-
-def lag():
-    b = ComponentBuilder("lag", description="first-order lag")
-    tau = b.parameter("tau", 1e-3, unit="s")
-    u = b.input("u")
-    z = b.state("z_state")
-    b.der(z, (u - z) / tau)
-    b.output("z", z)
-    return b.build()
-
-
 @pytest.fixture(scope="session")
 def fmus():
     return {"a": build_fmu(jeffcott("a"), n_substeps=4),
             "b": build_fmu(jeffcott("b").with_defaults({"e": 0.0}), n_substeps=4),
             "s": build_fmu(spring()), "blowup": build_fmu(blowup(), n_substeps=1),
-            "root": build_fmu(root(), n_substeps=1), "lag": build_fmu(lag(), n_substeps=1)}
+            "root": build_fmu(nan_after(), n_substeps=1),
+            "lag": build_fmu(first_order_lag(), n_substeps=1)}
 
 
 @pytest.fixture(scope="session")

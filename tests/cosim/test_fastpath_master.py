@@ -9,7 +9,6 @@ fresh instances; every connected value is compared at every point.
 
 from __future__ import annotations
 
-import casadi as ca
 import numpy as np
 import pytest
 
@@ -18,7 +17,7 @@ from rotorcosim.cosim.master.algorithms import GaussSeidel, Jacobi
 from rotorcosim.cosim.slaves import SlaveError
 from rotorcosim.cosim.system import System
 from rotorcosim.fmus import build_fmu
-from rotorcosim.models.component import ComponentBuilder
+from rotorcosim.models.examples import first_order_lag, nan_after
 from rotorcosim.models.examples import rotor_spring as spring
 from rotorcosim.models.jeffcott import jeffcott
 
@@ -96,26 +95,9 @@ def test_same_bits_as_master_algorithm(paths, mode, order, ratios):
     assert np.abs(ref[:, 4]).max() > 1e-3       # the spring force is not trivially zero
 
 
-def root_and_lag():
-    """y = sqrt(T - t) turns NaN after T; the lag's fmi2SetReal refuses it."""
-    b = ComponentBuilder("root", description="output that turns NaN")
-    T = b.parameter("T", 3.05e-3, unit="s")
-    x = b.state("x")
-    b.der(x, 0.0 * x)
-    b.output("y", ca.sqrt(T - b.time))
-    root = b.build()
-    b = ComponentBuilder("lag", description="first-order lag")
-    tau = b.parameter("tau", 1e-3, unit="s")
-    u = b.input("u")
-    z = b.state("z_state")
-    b.der(z, (u - z) / tau)
-    b.output("z", z)
-    return root, b.build()
-
-
 @pytest.mark.parametrize("mode", ["gauss-seidel", "jacobi"])
 def test_failure_reported_like_master(mode):
-    root, lag = root_and_lag()
+    root, lag = (nan_after(), first_order_lag())
     comps = {"root": build_fmu(root, n_substeps=1), "lag": build_fmu(lag, n_substeps=1)}
     conns = [("root.y", "lag.u")]
     system = System(comps, conns)
