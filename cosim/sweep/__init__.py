@@ -48,7 +48,6 @@ import math
 import os
 import sys
 import time
-import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterator, Literal, Mapping, Sequence, TextIO
@@ -56,8 +55,8 @@ from typing import Any, Callable, Iterator, Literal, Mapping, Sequence, TextIO
 import numpy as np
 
 from ..loading import load_scenario
-from ..results import Results, atomic_write, signal_statistics
-from ..scenario import Scenario, ScenarioError, parse_scenario
+from ..results import atomic_write
+from ..scenario import Scenario, ScenarioError
 from .grid import (  # noqa: F401
     ParameterKind,
     SweepError,
@@ -69,6 +68,15 @@ from .grid import (  # noqa: F401
     point_text,
 )
 from .plots import save_sweep_plot, sweep_figure
+from .points import (
+    PointTask,
+    _ShippedResolver,
+    flatten_metrics,
+    run_point,
+    ship_scenario_fmus,
+    write_point_files,
+)
+from .ship import Shipment, run_on_cluster
 from .store import (
     GENERIC_COLUMNS,
     _columns,
@@ -89,184 +97,6 @@ __all__ = [
 log = logging.getLogger("rotorcosim.cosim.sweep")
 
 PointStatus = Literal["complete", "partial", "failed"]
-
-_STAT_ORDER = ("max", "min", "rms", "mean", "final")
-
-
-# ---------------------------------------------------------------------------
-# metrics of one run
-
-
-def flatten_metrics(data: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
-    """Nested tables to ``"a.b.c"`` keys; lists become JSON text, numpy scalars Python numbers.
-
-    Example
-    -------
-    >>> flatten_metrics({"passive": {"mean_N": 1650.0, "window_s": [0.1, 0.15]}, "ok": True})
-    {'passive.mean_N': 1650.0, 'passive.window_s': '[0.1, 0.15]', 'ok': True}
-    """
-    out: dict[str, Any] = {}
-    for k, v in data.items():
-        name = f"{prefix}{k}"
-        if isinstance(v, Mapping):
-            out.update(flatten_metrics(v, name + "."))
-        elif isinstance(v, np.ndarray) and v.ndim == 0:
-            out[name] = v.item()
-        elif isinstance(v, (np.bool_, np.integer, np.floating)):
-            out[name] = v.item()
-        elif isinstance(v, (list, tuple, np.ndarray)):
-            out[name] = json.dumps(np.asarray(v).tolist() if isinstance(v, np.ndarray)
-                                   else list(v), default=str)
-        elif v is None or isinstance(v, (bool, int, float, str)):
-            out[name] = v
-        else:
-            out[name] = str(v)
-    return out
-
-
-def _signal_metrics(results: Results) -> dict[str, float]:
-    stats = signal_statistics(results)
-    return {f"signals.{name}.{s}": st[s] for name, st in stats.items() for s in _STAT_ORDER
-            if s in st}
-
-
-@dataclass(frozen=True)
-class _Resolver:
-    """``builtin:NAME`` -> the FMU built before the sweep (built here if missing)."""
-
-    paths: Mapping[str, str]
-
-    @staticmethod
-    def tag(name: str, build: Mapping[str, Any]) -> str:
-        return json.dumps([name, dict(build)], sort_keys=True, default=str)
-
-    def __call__(self, name: str, **build):
-        p = self.paths.get(self.tag(name, build))
-        if p is not None and Path(p).is_file():
-            return Path(p)
-        from ..system import resolve_builtin_fmu
-
-        return resolve_builtin_fmu(name, **build)
-
-
-def _prebuild(scenario: Scenario) -> _Resolver:
-    from ..system import resolve_builtin_fmu
-
-    paths: dict[str, str] = {}
-    for cname, spec in scenario.components.items():
-        if spec.builtin is None:
-            continue
-        tag = _Resolver.tag(spec.builtin, spec.build)
-        if tag in paths:
-            continue
-        try:
-            paths[tag] = str(resolve_builtin_fmu(spec.builtin, **dict(spec.build)))
-        except ImportError as exc:
-            raise scenario.error(f"components.{cname}.fmu",
-                                 f"cannot build builtin FMUs here ({exc})") from None
-        except TypeError as exc:
-            raise scenario.error(f"components.{cname}.build",
-                                 f"invalid build option ({exc})") from None
-        except (ValueError, RuntimeError) as exc:
-            raise scenario.error(f"components.{cname}.fmu", str(exc).splitlines()[0]) from None
-    return _Resolver(paths)
-
-
-@dataclass(frozen=True)
-class _PointTask:
-    """Everything a worker needs to run one point (small and picklable)."""
-
-    key: str
-    index: int
-    point: Mapping[str, float]
-    text: str
-    origin: str
-    name: str
-    base_dir: str | None
-    resolver: _Resolver
-    cache: str
-    keep_dir: str | None
-    signal_stats: bool
-
-
-def _run_point(task: _PointTask) -> dict[str, Any]:
-    """Run one point and reduce it to a journal record (runs on a worker).
-
-    Every exception is caught and recorded; a dying worker is seen by the
-    caller as a failed future.
-    """
-    os.environ["ROTORCOSIM_CACHE"] = task.cache
-    t0, cpu0 = time.perf_counter(), time.process_time()
-    rec: dict[str, Any] = {"key": task.key, "index": task.index, "point": dict(task.point),
-                           "status": "failed", "error": None, "reached_time": None,
-                           "wall_time_s": None, "metrics": {}, "pid": os.getpid()}
-    try:
-        rec.update(_execute_point(task))
-    except KeyboardInterrupt:
-        raise
-    except ScenarioError as exc:
-        rec["error"] = str(exc)
-    except Exception as exc:
-        rec["error"] = f"{type(exc).__name__}: {exc}"
-    rec["wall_time_s"] = time.perf_counter() - t0
-    rec["cpu_time_s"] = time.process_time() - cpu0    # journal only: below wall on busy cores
-    rec["finished"] = time.strftime("%Y-%m-%dT%H:%M:%S")
-    return rec
-
-
-def _execute_point(task: _PointTask) -> dict[str, Any]:
-    from ..run import _summary_hook, execute_scenario
-
-    scn = parse_scenario(task.text, origin=task.origin, name=task.name,
-                         base_dir=task.base_dir)
-    hook = _summary_hook(scn)
-    results = execute_scenario(scn, quiet=True, fmu_resolver=task.resolver)
-    report = getattr(results, "report", None)
-    if report is not None and report.interrupted:
-        raise KeyboardInterrupt
-    out: dict[str, Any] = {
-        "status": "partial" if results.partial else "complete",
-        "error": results.error,
-        "reached_time": float(results.time[-1]) if len(results) else None,
-    }
-    hook_out: dict[str, Any] = {}
-    if hook is not None:
-        try:
-            hook_out = dict(hook(results, **dict(scn.summary.options)))
-        except Exception as exc:
-            out["status"] = "failed"
-            msg = f"summary hook {scn.summary.function} failed: {type(exc).__name__}: {exc}"
-            out["error"] = f"{out['error']}; {msg}" if out["error"] else msg
-    metrics = flatten_metrics(hook_out)
-    for k in list(metrics):
-        if k in GENERIC_COLUMNS or k in ("index", "point"):
-            metrics[f"summary.{k}"] = metrics.pop(k)
-    if task.signal_stats:
-        metrics.update(_signal_metrics(results))
-    out["metrics"] = metrics
-    if task.keep_dir is not None:
-        _keep_run(Path(task.keep_dir), scn, results, out, hook_out)
-    return out
-
-
-def _keep_run(folder: Path, scn: Scenario, results: Results, out: Mapping[str, Any],
-              hook_out: Mapping[str, Any]) -> None:
-    from ..results import write_csv, write_hdf5, write_summary
-
-    folder.mkdir(parents=True, exist_ok=True)
-    with atomic_write(folder / "scenario.toml") as fh:
-        fh.write(scn.text)
-    write_csv(results, folder / "results.csv")
-    write_hdf5(results, folder / "results.h5")
-    summary: dict[str, Any] = {"scenario": scn.name, "origin": scn.origin,
-                               "status": out["status"], "error": out["error"],
-                               "reached_time": out["reached_time"]}
-    summary.update({k: v for k, v in results.metadata.items()
-                    if k not in ("scenario_text", "fmus", "connections")})
-    summary["fmus"] = results.metadata.get("fmus", {})
-    summary["signals"] = signal_statistics(results)
-    summary.update(hook_out)
-    write_summary(summary, folder / "summary.json")
 
 
 # ---------------------------------------------------------------------------
@@ -448,24 +278,23 @@ LOCAL_CLUSTER_CONFIG: dict[str, Any] = {"distributed.scheduler.allowed-failures"
                                         "distributed.scheduler.worker-saturation": 1.0}
 
 
-def _serial(tasks: Sequence[_PointTask]):
-    for t in tasks:
-        yield _run_point(t)
-
-
 def _default_workers() -> int:
     """One worker process per core (2 on a 2-core machine)."""
     return max(1, os.cpu_count() or 2)
 
 
-def _dask(tasks: Sequence[_PointTask], client, workers: int | None, cache: str,
-          cancel: list):
-    """Yield records as points finish on Dask workers (a lost worker gives a failed record)."""
-    import dask
-    from distributed import Client, LocalCluster, as_completed
+def _is_local(client) -> bool:
+    """The client's workers are processes of this machine (a ``LocalCluster`` of ours)."""
+    from distributed import LocalCluster
 
-    cluster = None
-    own_client = None
+    return isinstance(getattr(client, "cluster", None), LocalCluster)
+
+
+def _connect(client, workers: int | None, cache: str):
+    """``(client, own_client, own_cluster)``: the client to use and what to close after."""
+    import dask
+    from distributed import Client, LocalCluster
+
     if client is None:
         n = workers if workers is not None else _default_workers()
         with dask.config.set(LOCAL_CLUSTER_CONFIG):
@@ -473,28 +302,34 @@ def _dask(tasks: Sequence[_PointTask], client, workers: int | None, cache: str,
                                    dashboard_address=None, silence_logs=logging.CRITICAL,
                                    scheduler_kwargs={"dashboard_address": ":0"},
                                    env={"ROTORCOSIM_CACHE": cache})
-        client = own_client = Client(cluster)
-    elif isinstance(client, str):
-        client = own_client = Client(client)
+        own = Client(cluster)
+        return own, own, cluster
+    if isinstance(client, str):
+        own = Client(client)
+        return own, own, None
+    return client, None, None
+
+
+def _lost(task: PointTask, exc: BaseException) -> dict[str, Any]:
+    """The record of a point whose task raised outside :func:`run_point` (a dead worker)."""
+    name = type(exc).__name__
+    what = ("the worker process died while running this point" if name == "KilledWorker"
+            else "the point could not be run")
+    return {"key": task.key, "index": task.index, "point": dict(task.point),
+            "status": "failed", "error": f"{what} ({name}: {exc})", "reached_time": None,
+            "wall_time_s": None, "metrics": {}, "finished": time.strftime("%Y-%m-%dT%H:%M:%S")}
+
+
+def _dask(tasks: Callable[[str | None], Iterator[PointTask]], shipment: Shipment, client,
+          workers: int | None, cache: str, cancel: list, window: int | None):
+    """Yield records as points finish on Dask workers (a lost worker gives a failed record)."""
+    client, own_client, cluster = _connect(client, workers, cache)
     try:
-        futures = {}
-        for t in tasks:
-            key = f"rotorcosim-point-{t.key}-{uuid.uuid4().hex[:8]}"
-            futures[client.submit(_run_point, t, key=key, pure=False)] = t
-        cancel.append(lambda: client.cancel(list(futures)))
-        for fut in as_completed(list(futures)):
-            t = futures.pop(fut)
-            try:
-                rec = fut.result()
-            except Exception as exc:
-                name = type(exc).__name__
-                what = ("the worker process died while running this point"
-                        if name == "KilledWorker" else "the point could not be run")
-                rec = {"key": t.key, "index": t.index, "point": dict(t.point),
-                       "status": "failed", "error": f"{what} ({name}: {exc})",
-                       "reached_time": None, "wall_time_s": None, "metrics": {},
-                       "finished": time.strftime("%Y-%m-%dT%H:%M:%S")}
-            yield rec
+        local = cluster is not None or _is_local(client)
+        for task, rec, exc in run_on_cluster(client, run_point, tasks(cache if local else None),
+                                             shipment=shipment, window=window, cancel=cancel,
+                                             key=lambda t: f"rotorcosim-point-{t.key}"):
+            yield rec if exc is None else _lost(task, exc)
     finally:
         if own_client is not None:
             own_client.close()
@@ -509,7 +344,7 @@ def sweep(scenario: str | os.PathLike | Scenario,
           metric: str | None = None, signal_stats: bool | None = None,
           retry_failed: bool = False, plot: bool = True,
           progress: bool | None = None, progress_stream: TextIO | None = None,
-          csv_interval: float = 0.5) -> SweepResult:
+          csv_interval: float = 0.5, window: int | None = None) -> SweepResult:
     """Run ``scenario`` at every point of the grid ``params`` and tabulate the results.
 
     Parameters
@@ -526,8 +361,10 @@ def sweep(scenario: str | os.PathLike | Scenario,
         ``points/<point>/`` with each run's files.
     client:
         A ``distributed.Client``, a scheduler address (``"tcp://host:8786"``),
-        or ``None`` for a new local cluster of worker processes. Workers on
-        other hosts must see the same file system (FMUs, cache).
+        or ``None`` for a new local cluster of worker processes. The workers
+        need no file of the client: the point's scenario text, values and FMUs
+        (by content hash, fetched once per worker cache) travel with the tasks
+        (:mod:`rotorcosim.cosim.sweep.ship`).
     workers:
         Worker processes of the local cluster (default ``os.cpu_count()``, so
         2 on a 2-core machine), one thread each; ``0`` runs the points one
@@ -548,7 +385,11 @@ def sweep(scenario: str | os.PathLike | Scenario,
         Progress bar of points on ``progress_stream`` (default stderr);
         ``None``: only on a TTY.
     csv_interval:
-        Least wall time (s) between two rewrites of ``sweep.csv`` while running.
+        Least wall time (s) between two rewrites of ``sweep.csv`` while running
+        (longer for a big table: at least 10 times the last rewrite's time).
+    window:
+        Points in flight on the cluster (submitted in batches of half as many
+        as results come back; default 4 per worker thread, at least 16).
 
     Returns
     -------
@@ -587,8 +428,9 @@ def sweep(scenario: str | os.PathLike | Scenario,
     from ..system import System
 
     hook = _summary_hook(scn)
-    resolver = _prebuild(scn)
-    system = System.from_scenario(scn, fmu_resolver=resolver)
+    shipment = Shipment()
+    refs = ship_scenario_fmus(scn, shipment)       # builtin FMUs are built here, once
+    system = System.from_scenario(scn, fmu_resolver=_ShippedResolver(refs))
     grid = grid.check(scn, system)
     if signal_stats is None:
         signal_stats = hook is None
@@ -609,30 +451,36 @@ def sweep(scenario: str | os.PathLike | Scenario,
         json.dump(spec, fh, indent=2)
         fh.write("\n")
     journal = _Journal(files["journal"])
-    records = {k: v for k, v in read_journal(files["journal"]).items() if k in set(keys)}
+    wanted = set(keys)
+    records = {k: v for k, v in read_journal(files["journal"]).items() if k in wanted}
+    del wanted
     if retry_failed:
         records = {k: v for k, v in records.items() if v.get("status") == "complete"}
     n_resumed = len(records)
 
     cache = str(cache_dir())
-    tasks = [
-        _PointTask(key=k, index=i, point=p, text=point_text(scn, grid, p), origin=scn.origin,
-                   name=scn.name,
-                   base_dir=str(scn.base_dir) if scn.base_dir is not None else None,
-                   resolver=resolver, cache=cache,
-                   keep_dir=str(out / "points" / k) if keep_runs else None,
-                   signal_stats=bool(signal_stats))
-        for i, (k, p) in enumerate(zip(keys, points)) if k not in records
-    ]
+    todo = sum(k not in records for k in keys)
+
+    def tasks(task_cache: str | None) -> Iterator[PointTask]:
+        # made as they are submitted: the client never holds every point's text
+        for i, (k, p) in enumerate(zip(keys, points)):
+            if k not in records:
+                yield PointTask(key=k, index=i, point=p, text=point_text(scn, grid, p),
+                                origin=scn.origin, name=scn.name, fmus=refs, cache=task_cache,
+                                keep_run=bool(keep_runs), signal_stats=bool(signal_stats))
 
     def table():
         rows = [_row(i, k, p, records[k]) for i, (k, p) in enumerate(zip(keys, points))
                 if k in records]
         return _columns(grid.names, rows), rows
 
+    flush_cost = [0.0]
+
     def flush():
+        t0 = time.perf_counter()
         cols, rows = table()
         write_sweep_csv(files["csv"], cols, rows)
+        flush_cost[0] = time.perf_counter() - t0
 
     bar = _PointsBar(grid.size, n_resumed, enabled=progress,
                      stream=progress_stream if progress_stream is not None else sys.stderr)
@@ -641,20 +489,24 @@ def sweep(scenario: str | os.PathLike | Scenario,
     bar.draw()
     n_run = 0
     cancel: list[Callable[[], Any]] = []
-    if not tasks:  # everything is in the journal: no cluster to start
+    if not todo:  # everything is in the journal: no cluster to start
         stream: Iterator[dict[str, Any]] = iter(())
     elif workers == 0:
-        stream = _serial(tasks)
+        stream = (run_point(t) for t in tasks(cache))
     else:
-        stream = _dask(tasks, client, workers, cache, cancel)
+        stream = _dask(tasks, shipment, client, workers, cache, cancel, window)
     last_flush = time.perf_counter()
     try:
         for rec in stream:
+            kept = rec.pop("files", None)
+            if kept is not None:       # the run's files first: a journal line means they exist
+                write_point_files(out / "points" / rec["key"], kept)
             records[rec["key"]] = journal.append(rec)
             n_run += 1
             bar.update(rec["status"])
             now = time.perf_counter()
-            if now - last_flush >= csv_interval:
+            # a big table costs more to rewrite: at most ~10 % of the time goes to it
+            if now - last_flush >= max(csv_interval, 10.0 * flush_cost[0]):
                 flush()
                 last_flush = now
     except BaseException:
