@@ -123,7 +123,7 @@ class Shipment:
         if ref is None:
             ref = self._refs[sha] = FileRef(sha, p.name, size, self.channel)
             self._paths[sha] = p
-            _LOCAL.setdefault(sha, p)
+        _LOCAL[sha] = p          # the latest copy registered here (an older one may be gone)
         return ref
 
     @property

@@ -176,12 +176,31 @@ def client(cluster):
         cl.close()
 
 
-def _client_copies(root: Path, fmu_cache: Path, monkeypatch, *, stop=0.05, step=1e-4):
+@pytest.fixture(scope="module")
+def client_cache(tmp_path_factory):
+    """A build cache of the client holding the two FMUs (built once for this module)."""
+    from rotorcosim.cosim.system import resolve_builtin_fmu
+    from rotorcosim.fmus import build_fmu
+    from rotorcosim.models.jeffcott import jeffcott
+
+    cache = tmp_path_factory.mktemp("client-cache")
+    old = os.environ.get("ROTORCOSIM_CACHE")
+    os.environ["ROTORCOSIM_CACHE"] = str(cache)
+    try:
+        resolve_builtin_fmu("jeffcott")
+        build_fmu(jeffcott(), n_substeps=20)
+    finally:
+        os.environ["ROTORCOSIM_CACHE"] = old
+    return cache
+
+
+def _client_copies(root: Path, client_cache: Path, monkeypatch, *, stop=0.05, step=1e-4):
     """The scenario, its FMU file and a build cache of the client, all under ``root``."""
     from rotorcosim.fmus import build_fmu
     from rotorcosim.models.jeffcott import jeffcott
 
     cache = root / "cache"
+    shutil.copytree(client_cache, cache)
     monkeypatch.setenv("ROTORCOSIM_CACHE", str(cache))
     (root / "fmus").mkdir(parents=True)
     shutil.copy(build_fmu(jeffcott(), n_substeps=20), root / "fmus" / "twin.fmu")
@@ -211,9 +230,9 @@ def _comparable(rows):
 
 
 def test_sweep_on_a_cluster_sharing_nothing_equals_the_serial_sweep(tmp_path, cluster, client,
-                                                                   monkeypatch):
+                                                                   client_cache, monkeypatch):
     root = tmp_path / "client"
-    scn = _client_copies(root, tmp_path, monkeypatch)
+    scn = _client_copies(root, client_cache, monkeypatch)
     params = {"rotor.speed": [200.0, 300.0, 600.0], "twin.c": [390.0, 780.0],
               "rotor.c": [390.0, FAIL_C]}
     serial = sweep(scn, params, out_dir=tmp_path / "serial", workers=0, signal_stats=True,
@@ -256,3 +275,90 @@ def test_sweep_on_a_cluster_sharing_nothing_equals_the_serial_sweep(tmp_path, cl
     assert not client.run_on_scheduler(
         lambda dask_scheduler: [k for k in dask_scheduler.extensions["variables"].variables
                                 if k.startswith("rotorcosim-file-")])
+
+
+def _slow_copies(root: Path, cache: Path, monkeypatch) -> Path:
+    """The scenario with points of about 0.2 s each (10 000 steps)."""
+    return _client_copies(root, cache, monkeypatch, stop=0.1, step=1e-5)
+
+
+def test_a_worker_killed_mid_point_loses_no_point(tmp_path, cluster, client, client_cache,
+                                                  monkeypatch):
+    scn = _slow_copies(tmp_path / "client", client_cache, monkeypatch)
+    params = {"rotor.speed": [200.0, 300.0, 400.0, 500.0, 600.0, 700.0], "twin.c": [390.0, 780.0]}
+    serial = sweep(scn, params, out_dir=tmp_path / "serial", workers=0, progress=False,
+                   plot=False)
+    victim = cluster.add_worker(f"victim-{tmp_path.name}")
+    client.wait_for_workers(3, timeout=60)
+    addr = next(a for a, w in client.scheduler_info()["workers"].items()
+                if w["name"].startswith("victim"))
+    assert client.run(os.getpid, workers=[addr])[addr] == victim.pid
+    killed: list[str] = []
+
+    def kill_while_running():
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            running = [k for k in client.processing(workers=[addr]).get(addr, ())
+                       if str(k).startswith("rotorcosim-point-")]
+            if running:
+                os.kill(victim.pid, signal.SIGKILL)
+                killed.append(str(running[0]))
+                return
+            time.sleep(0.005)
+
+    t = threading.Thread(target=kill_while_running, daemon=True)
+    t.start()
+    res = sweep(scn, params, out_dir=tmp_path / "cluster", client=client, progress=False,
+                plot=False)
+    t.join(10)
+    assert killed, "the extra worker never ran a point"
+    assert victim.wait(10) == -signal.SIGKILL
+    assert res.complete and not res.failed
+    assert _comparable(res.rows) == _comparable(serial.rows)
+    point = killed[0][len("rotorcosim-point-"):].rsplit("-", 1)[0]
+    rec = read_journal(res.files["journal"])[point]
+    assert rec["status"] == "complete" and rec["pid"] != victim.pid    # run again elsewhere
+
+
+def test_a_killed_client_resumes_from_the_journal(tmp_path, cluster, client, client_cache,
+                                                  monkeypatch):
+    scn = _slow_copies(tmp_path / "client", client_cache, monkeypatch)
+    speeds = "200:1000:6"
+    params = {"rotor.speed": speeds, "rotor.m": [3.25, 1e-9]}
+    serial = sweep(scn, params, out_dir=tmp_path / "serial", workers=0, progress=False,
+                   plot=False)
+    out = tmp_path / "out"
+    env = dict(os.environ, PYTHONPATH=str(cluster.site))
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "rotorcosim.cosim.sweep", str(scn), "--param",
+         f"rotor.speed={speeds}", "--param", "rotor.m=3.25,1e-9",
+         "--scheduler", cluster.address, "--out", str(out), "-q"],
+        env=env, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    journal = out / "sweep.jsonl"
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            if journal.exists() and len(journal.read_text().splitlines()) >= 2:
+                break
+            assert proc.poll() is None, proc.communicate()[0].decode()[-2000:]
+            time.sleep(0.01)
+        else:
+            pytest.fail("no point finished in 60 s")
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate()
+    before = read_journal(journal)
+    assert 2 <= len(before) < 12, "the sweep finished before its client was killed"
+    res = sweep(scn, params, out_dir=out, client=client, progress=False, plot=False)
+    assert res.complete and res.n_resumed == len(before) and res.n_run == 12 - len(before)
+    after = read_journal(journal)
+    for key, rec in before.items():
+        assert after[key] == rec                                   # not run again
+    assert _comparable(res.rows) == _comparable(serial.rows)
+    # the FMU fails at m = 1e-9 kg (RK4 unstable at this step): recorded with the FMU's message
+    for r in res.rows:
+        if r["rotor.m"] == 1e-9:
+            assert r["status"] == "partial" and "fmi2Error" in r["error"], r
+            assert "non-finite" in r["error"] and r["reached_time"] < 0.1
+        else:
+            assert r["status"] == "complete"
