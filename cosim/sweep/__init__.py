@@ -389,7 +389,7 @@ def sweep(scenario: str | os.PathLike | Scenario,
         (longer for a big table: at least 10 times the last rewrite's time).
     window:
         Points in flight on the cluster (submitted in batches of half as many
-        as results come back; default 4 per worker thread, at least 16).
+        as results come back; default 64 per worker thread, at least 256).
 
     Returns
     -------

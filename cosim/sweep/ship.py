@@ -50,7 +50,9 @@ __all__ = ["FileRef", "Shipment", "ShipError", "fetch", "run_on_cluster", "worke
 log = logging.getLogger("rotorcosim.cosim.sweep")
 
 #: tasks in flight per worker thread when :func:`run_on_cluster` is not told otherwise
-DEFAULT_WINDOW = 4
+#: (tasks beyond the workers' threads wait on the scheduler, which hands them out as
+#: threads free up; a deep window hides the client's round trip for cheap tasks)
+DEFAULT_WINDOW = 64
 
 # files registered in this process: sha256 -> path (the client's own copies)
 _LOCAL: dict[str, Path] = {}
@@ -222,6 +224,14 @@ def _threads(client) -> int:
         return 1
 
 
+def _exception(fut) -> BaseException:
+    try:
+        exc = fut.exception()
+    except BaseException as e:   # a cancelled future raises instead of returning it
+        exc = e
+    return exc if isinstance(exc, BaseException) else RuntimeError(f"task failed: {exc!r}")
+
+
 def run_on_cluster(client, fn: Callable[[Any], Any], args: Iterable[Any], *,
                    shipment: Shipment | None = None, key: Callable[[Any], str] | None = None,
                    window: int | None = None, cancel: list | None = None
@@ -245,7 +255,7 @@ def run_on_cluster(client, fn: Callable[[Any], Any], args: Iterable[Any], *,
         ``key(arg)`` -> a readable prefix of the task's Dask key.
     window:
         Tasks in flight (default :data:`DEFAULT_WINDOW` per worker thread,
-        at least 16).
+        at least 256).
     cancel:
         A list that gets a callable cancelling everything in flight (for a
         caller that is interrupted between two results).
@@ -259,7 +269,7 @@ def run_on_cluster(client, fn: Callable[[Any], Any], args: Iterable[Any], *,
     from distributed import as_completed
 
     if window is None:
-        window = max(16, DEFAULT_WINDOW * _threads(client))
+        window = max(256, DEFAULT_WINDOW * _threads(client))
     batch = max(1, window // 2)
     it = iter(args)
     pending: dict[Any, Any] = {}
@@ -287,18 +297,20 @@ def run_on_cluster(client, fn: Callable[[Any], Any], args: Iterable[Any], *,
     try:
         if shipment is not None:
             shipment.publish(client)
-        ac = as_completed(submit(window))
-        for fut in ac:
-            arg = pending.pop(fut)
-            result, error = None, None
-            try:
-                result = fut.result()
-            except Exception as exc:
-                error = exc
-            fut.release()
-            if not done_input and len(pending) <= window - batch:
-                ac.update(submit(batch))
-            yield arg, result, error
+        # results are gathered by as_completed itself, in the client's event loop: one
+        # synchronous call per batch of finished tasks, not one per task
+        ac = as_completed(submit(window), with_results=True, raise_errors=False)
+        for finished in ac.batches():
+            for fut, value in finished:
+                arg = pending.pop(fut)
+                if fut.status == "finished":
+                    result, error = value, None
+                else:   # erred (rare): ask for the exception itself
+                    result, error = None, _exception(fut)
+                fut.release()
+                if not done_input and len(pending) <= window - batch:
+                    ac.update(submit(batch))
+                yield arg, result, error
     finally:
         if pending:
             client.cancel(list(pending))
