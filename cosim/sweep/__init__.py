@@ -70,7 +70,7 @@ from .grid import (  # noqa: F401
 from .plots import save_sweep_plot, sweep_figure
 from .points import (
     PointTask,
-    _ShippedResolver,
+    ShippedResolver,
     flatten_metrics,
     run_point,
     ship_scenario_fmus,
@@ -430,7 +430,7 @@ def sweep(scenario: str | os.PathLike | Scenario,
     hook = _summary_hook(scn)
     shipment = Shipment()
     refs = ship_scenario_fmus(scn, shipment)       # builtin FMUs are built here, once
-    system = System.from_scenario(scn, fmu_resolver=_ShippedResolver(refs))
+    system = System.from_scenario(scn, fmu_resolver=ShippedResolver(refs))
     grid = grid.check(scn, system)
     if signal_stats is None:
         signal_stats = hook is None
@@ -457,21 +457,25 @@ def sweep(scenario: str | os.PathLike | Scenario,
     if retry_failed:
         records = {k: v for k, v in records.items() if v.get("status") == "complete"}
     n_resumed = len(records)
+    # only the rows are kept (one dict per finished point), not the journal records
+    index = {k: i for i, k in enumerate(keys)}
+    done: dict[str, dict[str, Any]] = {k: _row(index[k], k, points[index[k]], r)
+                                       for k, r in records.items()}
+    del records
 
     cache = str(cache_dir())
-    todo = sum(k not in records for k in keys)
+    todo = sum(k not in done for k in keys)
 
     def tasks(task_cache: str | None) -> Iterator[PointTask]:
         # made as they are submitted: the client never holds every point's text
         for i, (k, p) in enumerate(zip(keys, points)):
-            if k not in records:
+            if k not in done:
                 yield PointTask(key=k, index=i, point=p, text=point_text(scn, grid, p),
                                 origin=scn.origin, name=scn.name, fmus=refs, cache=task_cache,
                                 keep_run=bool(keep_runs), signal_stats=bool(signal_stats))
 
     def table():
-        rows = [_row(i, k, p, records[k]) for i, (k, p) in enumerate(zip(keys, points))
-                if k in records]
+        rows = [done[k] for k in keys if k in done]
         return _columns(grid.names, rows), rows
 
     flush_cost = [0.0]
@@ -484,7 +488,7 @@ def sweep(scenario: str | os.PathLike | Scenario,
 
     bar = _PointsBar(grid.size, n_resumed, enabled=progress,
                      stream=progress_stream if progress_stream is not None else sys.stderr)
-    bar.failed = sum(r.get("status") != "complete" for r in records.values())
+    bar.failed = sum(r.get("status") != "complete" for r in done.values())
     flush()
     bar.draw()
     n_run = 0
@@ -501,7 +505,8 @@ def sweep(scenario: str | os.PathLike | Scenario,
             kept = rec.pop("files", None)
             if kept is not None:       # the run's files first: a journal line means they exist
                 write_point_files(out / "points" / rec["key"], kept)
-            records[rec["key"]] = journal.append(rec)
+            k = rec["key"]
+            done[k] = _row(index[k], k, points[index[k]], journal.append(rec))
             n_run += 1
             bar.update(rec["status"])
             now = time.perf_counter()

@@ -36,7 +36,8 @@ from ..scenario import Scenario, ScenarioError, parse_scenario
 from .ship import FileRef, Shipment, fetch
 from .store import GENERIC_COLUMNS
 
-__all__ = ["PointTask", "run_point", "ship_scenario_fmus", "builtin_tag", "write_point_files"]
+__all__ = ["PointTask", "run_point", "ship_scenario_fmus", "builtin_tag", "write_point_files",
+           "ShippedResolver", "localize"]
 
 _STAT_ORDER = ("max", "min", "rms", "mean", "final")
 
@@ -119,7 +120,7 @@ def ship_scenario_fmus(scenario: Scenario, shipment: Shipment) -> dict[str, File
 
 
 @dataclass(frozen=True)
-class _ShippedResolver:
+class ShippedResolver:
     """``builtin:NAME`` -> the shipped FMU (a worker never builds one)."""
 
     refs: Mapping[str, FileRef]
@@ -194,7 +195,7 @@ def _execute_point(task: PointTask) -> dict[str, Any]:
     scn = parse_scenario(task.text, origin=task.origin, name=task.name)
     hook = _summary_hook(scn)
     results = execute_scenario(localize(scn, task.fmus), quiet=True,
-                               fmu_resolver=_ShippedResolver(task.fmus))
+                               fmu_resolver=ShippedResolver(task.fmus))
     report = getattr(results, "report", None)
     if report is not None and report.interrupted:
         raise KeyboardInterrupt

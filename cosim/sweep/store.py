@@ -22,6 +22,7 @@ import json
 import logging
 import os
 import re
+import sys
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
@@ -88,7 +89,8 @@ def _row(index: int, key: str, point: Mapping[str, float], rec: Mapping[str, Any
     row.update(point)
     for c in GENERIC_COLUMNS:
         row[c] = rec.get(c)
-    row.update(rec.get("metrics") or {})
+    # column names interned: a big sweep holds one copy of each, not one per row
+    row.update((sys.intern(k), v) for k, v in (rec.get("metrics") or {}).items())
     return row
 
 

@@ -117,8 +117,7 @@ class Cluster:
     def _env(self, cache: Path) -> dict[str, str]:
         env = {k: v for k, v in os.environ.items() if k not in ("ROTORCOSIM_CACHE",)}
         env.update(ROTORCOSIM_CACHE=str(cache), PYTHONPATH=str(self.site),
-                   OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1",
-                   DASK_DISTRIBUTED__WORKER__DAEMON="False")
+                   OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")
         return env
 
     def _run(self, cmd, *, cwd, env, log):
