@@ -76,7 +76,7 @@ from .points import (
     ship_scenario_fmus,
     write_point_files,
 )
-from .ship import Shipment, run_on_cluster
+from .ship import LOCAL_CLUSTER_CONFIG, Shipment, open_client, run_on_cluster
 from .store import (
     GENERIC_COLUMNS,
     _columns,
@@ -270,46 +270,6 @@ class _PointsBar:
 # execution
 
 
-#: Dask settings of the local cluster. One point per worker at a time (a worker that
-#: dies takes no queued point with it); a point whose worker dies is tried on one more
-#: worker (a point that was merely on the same worker then completes), then recorded
-#: as failed. No dashboard (its HTTP endpoints get a free port).
-LOCAL_CLUSTER_CONFIG: dict[str, Any] = {"distributed.scheduler.allowed-failures": 1,
-                                        "distributed.scheduler.worker-saturation": 1.0}
-
-
-def _default_workers() -> int:
-    """One worker process per core (2 on a 2-core machine)."""
-    return max(1, os.cpu_count() or 2)
-
-
-def _is_local(client) -> bool:
-    """The client's workers are processes of this machine (a ``LocalCluster`` of ours)."""
-    from distributed import LocalCluster
-
-    return isinstance(getattr(client, "cluster", None), LocalCluster)
-
-
-def _connect(client, workers: int | None, cache: str):
-    """``(client, own_client, own_cluster)``: the client to use and what to close after."""
-    import dask
-    from distributed import Client, LocalCluster
-
-    if client is None:
-        n = workers if workers is not None else _default_workers()
-        with dask.config.set(LOCAL_CLUSTER_CONFIG):
-            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                   dashboard_address=None, silence_logs=logging.CRITICAL,
-                                   scheduler_kwargs={"dashboard_address": ":0"},
-                                   env={"ROTORCOSIM_CACHE": cache})
-        own = Client(cluster)
-        return own, own, cluster
-    if isinstance(client, str):
-        own = Client(client)
-        return own, own, None
-    return client, None, None
-
-
 def _lost(task: PointTask, exc: BaseException) -> dict[str, Any]:
     """The record of a point whose task raised outside :func:`run_point` (a dead worker)."""
     name = type(exc).__name__
@@ -323,18 +283,11 @@ def _lost(task: PointTask, exc: BaseException) -> dict[str, Any]:
 def _dask(tasks: Callable[[str | None], Iterator[PointTask]], shipment: Shipment, client,
           workers: int | None, cache: str, cancel: list, window: int | None):
     """Yield records as points finish on Dask workers (a lost worker gives a failed record)."""
-    client, own_client, cluster = _connect(client, workers, cache)
-    try:
-        local = cluster is not None or _is_local(client)
+    with open_client(client, workers, env={"ROTORCOSIM_CACHE": cache}) as (client, local):
         for task, rec, exc in run_on_cluster(client, run_point, tasks(cache if local else None),
                                              shipment=shipment, window=window, cancel=cancel,
                                              key=lambda t: f"rotorcosim-point-{t.key}"):
             yield rec if exc is None else _lost(task, exc)
-    finally:
-        if own_client is not None:
-            own_client.close()
-        if cluster is not None:
-            cluster.close()
 
 
 def sweep(scenario: str | os.PathLike | Scenario,
@@ -524,6 +477,7 @@ def sweep(scenario: str | os.PathLike | Scenario,
         bar.close()
         raise
     finally:
+        journal.sync()
         close = getattr(stream, "close", None)
         if close is not None:
             close()

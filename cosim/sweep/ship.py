@@ -15,6 +15,8 @@ batch of verification runs):
   else it asks the scheduler for the bytes (once per worker cache), checks
   the hash and writes the file atomically. In the client's own process (a
   serial run) the registered path is used as it is.
+* :func:`open_client` gives a client: of a new local cluster, of a scheduler
+  address, or the one passed in, and says whether its workers are local.
 * :func:`run_on_cluster` maps a callable over an iterator of task arguments
   with a bounded number of tasks in flight, submitted in batches, and yields
   each ``(argument, result, exception)`` as it finishes; the client never
@@ -40,12 +42,13 @@ import logging
 import os
 import tempfile
 import uuid
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Iterable, Iterator
+from typing import Any, Callable, Iterable, Iterator, Mapping
 
 __all__ = ["FileRef", "Shipment", "ShipError", "fetch", "run_on_cluster", "worker_cache",
-           "DEFAULT_WINDOW"]
+           "open_client", "LOCAL_CLUSTER_CONFIG", "DEFAULT_WINDOW"]
 
 log = logging.getLogger("rotorcosim.cosim.sweep")
 
@@ -215,6 +218,58 @@ def _ask(ref: FileRef, timeout: float) -> bytes:
         raise ShipError(f"shipped file {ref.name}: expected bytes from {ref.variable}, "
                         f"found {type(data).__name__}")
     return bytes(data)
+
+
+#: Dask settings of the local cluster. One task per worker at a time (a worker that
+#: dies takes no queued task with it); a task whose worker dies is tried on one more
+#: worker (a task that was merely on the same worker then completes), then reported
+#: as failed (``KilledWorker``). No dashboard (its HTTP endpoints get a free port).
+LOCAL_CLUSTER_CONFIG: dict[str, Any] = {"distributed.scheduler.allowed-failures": 1,
+                                        "distributed.scheduler.worker-saturation": 1.0}
+
+
+def _default_workers() -> int:
+    """One worker process per core (2 on a 2-core machine)."""
+    return max(1, os.cpu_count() or 2)
+
+
+@contextmanager
+def open_client(client=None, workers: int | None = None, *,
+                env: Mapping[str, str] | None = None) -> Iterator[tuple[Any, bool]]:
+    """``(client, local)`` for the duration of a ``with`` block.
+
+    Parameters
+    ----------
+    client:
+        ``None``: a new ``LocalCluster`` of ``workers`` processes (default one
+        per core), one thread each, :data:`LOCAL_CLUSTER_CONFIG`, ``env`` set in
+        the workers, closed at the end; a scheduler address: a new client of
+        it, closed at the end; a ``distributed.Client``: used as it is.
+    local:
+        True when the workers are processes of this machine started here (a
+        ``LocalCluster``): they may share this process's folders.
+    """
+    import dask
+    from distributed import Client, LocalCluster
+
+    cluster = own = None
+    try:
+        if client is None:
+            n = workers if workers is not None else _default_workers()
+            with dask.config.set(LOCAL_CLUSTER_CONFIG):
+                cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                       dashboard_address=None, silence_logs=logging.CRITICAL,
+                                       scheduler_kwargs={"dashboard_address": ":0"},
+                                       env=dict(env or {}))
+            client = own = Client(cluster)
+        elif isinstance(client, str):
+            client = own = Client(client)
+        yield client, isinstance(getattr(client, "cluster", None), LocalCluster)
+    finally:
+        if own is not None:
+            own.close()
+        if cluster is not None:
+            cluster.close()
 
 
 def _threads(client) -> int:

@@ -1,7 +1,7 @@
 """Sweep storage: the journal ``sweep.jsonl`` and the table ``sweep.csv``.
 
-Every finished point is one fsync'ed JSON line of the journal (the last line
-of a point key wins); ``sweep.csv`` is the table rebuilt from the journal,
+Every finished point is one JSON line of the journal (the last line of a point
+key wins; fsync'ed at least every 0.2 s); ``sweep.csv`` is the table rebuilt from the journal,
 written atomically. The public names are re-exported by
 :mod:`rotorcosim.cosim.sweep`.
 
@@ -23,6 +23,7 @@ import logging
 import os
 import re
 import sys
+import time
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
@@ -62,10 +63,20 @@ def read_journal(path: str | os.PathLike) -> dict[str, dict[str, Any]]:
 
 
 class _Journal:
-    """Append-only ``sweep.jsonl``: one fsync'ed line per finished point."""
+    """Append-only ``sweep.jsonl``: one line per finished point.
 
-    def __init__(self, path: Path):
+    Each line is written to the file at once (a killed client loses nothing that
+    was appended); ``fsync`` (what survives a power cut) runs at most every
+    ``sync_interval`` seconds and in :meth:`sync`, so that thousands of cheap
+    points do not wait for the disk one by one. A point lost by a power cut is run
+    again on resume.
+    """
+
+    def __init__(self, path: Path, sync_interval: float = 0.2):
         self.path = path
+        self.sync_interval = sync_interval
+        self._last_sync = 0.0
+        self._dirty = False
         if path.exists() and path.stat().st_size:
             with open(path, "rb") as fh:
                 fh.seek(-1, os.SEEK_END)
@@ -80,8 +91,20 @@ class _Journal:
         with open(self.path, "a", encoding="utf-8") as fh:
             fh.write(line + "\n")
             fh.flush()
-            os.fsync(fh.fileno())
+            now = time.monotonic()
+            if now - self._last_sync >= self.sync_interval:
+                os.fsync(fh.fileno())
+                self._last_sync, self._dirty = now, False
+            else:
+                self._dirty = True
         return json.loads(line)
+
+    def sync(self) -> None:
+        """``fsync`` what was appended since the last one."""
+        if self._dirty:
+            with open(self.path, "a", encoding="utf-8") as fh:
+                os.fsync(fh.fileno())
+            self._dirty = False
 
 
 def _row(index: int, key: str, point: Mapping[str, float], rec: Mapping[str, Any]) -> dict:
