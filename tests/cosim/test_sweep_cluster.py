@@ -49,6 +49,15 @@ def orbit(results, *, settle=0.0):
     return {{"amplitude_m": float(np.mean(r)), "ripple_m": float(np.ptp(r))}}
 '''.format(fail=FAIL_C)
 
+PROBE = '''
+def read_shipped(ref):
+    """On a worker: the shipped file's path, its first bytes and this worker's cache."""
+    from rotorcosim.cosim.sweep.ship import fetch, worker_cache
+
+    path = fetch(ref)
+    return str(path), path.read_bytes()[:2], str(worker_cache())
+'''
+
 
 def scenario_text(*, stop: float, step: float) -> str:
     """Two unconnected Jeffcott rotors: one ``builtin:``, one an FMU file named by path."""
@@ -144,9 +153,10 @@ class Cluster:
 
 @pytest.fixture(scope="module")
 def site(tmp_path_factory):
-    """The summary hook as installed code (on the workers' PYTHONPATH, and here)."""
+    """The summary hook and a task function as installed code (workers' PYTHONPATH, here)."""
     d = tmp_path_factory.mktemp("site")
     (d / "sweep_cluster_hook.py").write_text(HOOK)
+    (d / "sweep_cluster_probe.py").write_text(PROBE)     # a task function of a user
     sys.path.insert(0, str(d))
     yield d
     sys.path.remove(str(d))
@@ -361,3 +371,27 @@ def test_a_killed_client_resumes_from_the_journal(tmp_path, cluster, client, cli
             assert "non-finite" in r["error"] and r["reached_time"] < 0.1
         else:
             assert r["status"] == "complete"
+
+
+def test_the_shipping_layer_serves_any_callable(tmp_path, cluster, client):
+    """``run_on_cluster`` + ``Shipment``: what a multi-start optimization would use."""
+    from sweep_cluster_probe import read_shipped
+
+    from rotorcosim.cosim.sweep.ship import FileRef, ShipError, fetch, run_on_cluster
+
+    f = tmp_path / "model.fmu"
+    f.write_bytes(b"PK" + os.urandom(1000))
+    shipment = Shipment()
+    ref = shipment.add(f)
+    out = list(run_on_cluster(client, read_shipped, [ref] * 6, shipment=shipment, window=2,
+                              key=lambda r: "rotorcosim-test-read"))
+    assert [e for _, _, e in out] == [None] * 6
+    for _, (path, head, cache), _ in out:
+        assert head == b"PK" and path == f"{cache}/{ref.sha256}/model.fmu"
+        assert not path.startswith(str(tmp_path))
+    assert {Path(c).parent for _, (_, _, c), _ in out} <= set(cluster.workers.values())
+    # withdrawn at the end: a worker that has not seen a file cannot get it any more
+    other = FileRef("0" * 64, "gone.fmu", 3, shipment.channel)
+    with pytest.raises(ShipError, match=r"gone.fmu \(000000000000\): expected it on the "
+                                        r"scheduler as rotorcosim-file-"):
+        client.submit(fetch, other, timeout=1.0, pure=False).result()
