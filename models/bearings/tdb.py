@@ -83,7 +83,7 @@ def contact_stiffness(parameters: Mapping[str, float]) -> float:
 
 
 def tdb(name: str = "tdb", *, race: RaceModel = "fixed", hysteresis: HysteresisModel = "flores",
-        impact_velocity: ImpactVelocityModel = "latched",
+        impact_velocity: ImpactVelocityModel = "latched", energy: bool = False,
         parameters: Mapping[str, float] | None = None) -> Component:
     """Build the touchdown bearing component.
 
@@ -97,6 +97,9 @@ def tdb(name: str = "tdb", *, race: RaceModel = "fixed", hysteresis: HysteresisM
         Restitution-to-damping law of :func:`~.contact.hysteresis_factor`.
     impact_velocity:
         ``"latched"`` (approach velocity of each impact) or ``"reference"`` (fixed).
+    energy:
+        Add the energy bookkeeping (:func:`_energy_outputs`): dissipated energies
+        and the work of the base integrated as states, and the stored energy.
     parameters:
         Overrides of the ``[tdb]`` defaults in ``table1.toml``.
 
@@ -108,7 +111,10 @@ def tdb(name: str = "tdb", *, race: RaceModel = "fixed", hysteresis: HysteresisM
     ``heat_rate`` (W, friction power at the contact), ``contact`` (0/1), ``x_b``, ``y_b``
     (m, ring), ``xc``, ``yc`` (m, base), ``gap`` (m, negative = penetration),
     ``vx_b``, ``vy_b`` (m/s), ``fx_act``, ``fy_act`` (N, actuator forces), ``race_speed``
-    (rad/s), ``impact_velocity`` (m/s, used by the damping).
+    (rad/s), ``impact_velocity`` (m/s, used by the damping), ``torque_rotor`` (N m,
+    friction torque on the rotor about its axis, ``-R_r f_t``: connect it to a
+    free-spin rotor's ``torque_<station>``) and ``torque_race`` (N m, on the inner
+    race, ``R_b f_t``).
 
     With ``impact_velocity="latched"`` the state ``approach_velocity`` holds the
     approach velocity from 1 um before contact; a run that starts in contact
@@ -237,6 +243,7 @@ def tdb(name: str = "tdb", *, race: RaceModel = "fixed", hysteresis: HysteresisM
     b.der(yc, vyc)
     b.der(vxc, ax.acceleration)
     b.der(vyc, ay.acceleration)
+    drag = 0.0
     if race == "rotating":
         drag = t_c * ca.tanh(w_race / w_eps) + c_v * w_race
         b.der(w_race, (con.race_torque - drag) / j_r)
@@ -265,5 +272,53 @@ def tdb(name: str = "tdb", *, race: RaceModel = "fixed", hysteresis: HysteresisM
     b.output("race_speed", race_speed + 0.0 * x_b, unit="rad/s", description="inner race speed")
     b.output("impact_velocity", v_imp + 0.0 * x_b, unit="m/s",
              description="approach velocity used by the contact damping")
+    b.output("torque_rotor", -r_r * con.friction_force, unit="N.m",
+             description="friction torque on the rotor about its axis")
+    b.output("torque_race", con.race_torque, unit="N.m",
+             description="friction torque on the inner race")
+    if energy:
+        race_ke = 0.5 * j_r * w_race**2 if race == "rotating" else 0.0
+        _energy_outputs(b, con, stiffness, (x_b - xc, y_b - yc), (vx_b, vy_b),
+                        (vx_b - vxc, vy_b - vyc), (vxc, vyc), (mount_x, mount_y), m_b=m_b,
+                        k_b=k_b, c_b=c_b, grav=grav, y_b=y_b, race_power=drag * race_speed,
+                        race_kinetic=race_ke)
     comp = b.build()
     return comp.with_defaults(dict(parameters)) if parameters else comp
+
+
+def _energy_outputs(b, con, stiffness, mount_dx, ring_v, mount_dv, base_v, mount_force, *,
+                    m_b, k_b, c_b, grav, y_b, race_power, race_kinetic) -> None:
+    """Energy bookkeeping of the TDB (``energy=True``).
+
+    States (J): ``int_friction`` (``f_t v_slip``), ``int_contact`` (hysteresis:
+    ``(f_n - K delta^1.5) delta'``, >= 0), ``int_mount_damping`` (``c_b |v_b - v_c|^2``),
+    ``int_race_drag`` (``drag omega``) and ``int_base_work`` (work done on the ring
+    and mount by the moving base, ``-F_mount . v_c``). Outputs ``energy_friction``,
+    ``energy_contact``, ``energy_mount_damping``, ``energy_race_drag``,
+    ``energy_dissipated`` (their sum), ``work_base`` and ``stored_energy`` (ring
+    kinetic and gravity, mount and contact elastic, race kinetic). The power the
+    rotor receives from the contact (its station force and torque work) plus
+    ``stored_energy`` changes, dissipation and base work balance exactly.
+    """
+    spring = stiffness * ca.fmax(con.penetration, 0.0) ** 1.5
+    rates = {
+        "friction": con.heat_rate,
+        "contact": (con.f_normal - spring) * con.normal_velocity,
+        "mount_damping": c_b * (mount_dv[0] ** 2 + mount_dv[1] ** 2),
+        "race_drag": race_power,
+    }
+    total = 0.0
+    for key, rate in rates.items():
+        st = b.state(f"int_{key}", unit="J", description=f"energy dissipated: {key}", nominal=1.0)
+        b.der(st, rate + 0.0 * st)
+        b.output(f"energy_{key}", st, unit="J", description=f"energy dissipated: {key}")
+        total = total + st
+    b.output("energy_dissipated", total, unit="J", description="energy dissipated in the TDB")
+    wb = b.state("int_base_work", unit="J", description="work of the base on the mount", nominal=1.0)
+    b.der(wb, -(mount_force[0] * base_v[0] + mount_force[1] * base_v[1]))
+    b.output("work_base", wb, unit="J", description="work done on the mount by the moving base")
+    stored = (0.5 * m_b * (ring_v[0] ** 2 + ring_v[1] ** 2) + m_b * grav * y_b
+              + 0.5 * k_b * (mount_dx[0] ** 2 + mount_dx[1] ** 2)
+              + stiffness * ca.fmax(con.penetration, 0.0) ** 2.5 / 2.5 + race_kinetic)
+    b.output("stored_energy", stored, unit="J",
+             description="ring kinetic and gravity, mount and contact elastic, race kinetic energy")
