@@ -6,6 +6,17 @@ modelled as a first-order lag of bandwidth ``omega_a`` on its current demand
 
     der(i_k) = omega_a (clamp(i0 ± i_ref, 0, i_max) - i_k)
 
+Amplifier power loss (the drop test of ISO 14839 / API 617): the tunable
+parameter ``amplifier_power`` (1 = powered, 0 = lost; set by a scenario event)
+blends the amplifier law with the free decay of an unpowered coil,
+``der(i_k) = -i_k / tau_coil``: with the DC link gone the bridge's
+freewheeling diodes let the stored current decay with the coil's own ``L/R``
+time constant ``coil_time_constant`` (the currents do not drop to zero at once,
+so the bearing force fades over ~tau). Setting it back to 1 re-powers the
+amplifiers (a re-levitation attempt)::
+
+    der(i_k) = P omega_a (clamp(...) - i_k) - (1 - P) i_k / tau_coil
+
 The coil currents and the rotor displacement give the force ON the rotor
 through :mod:`.amb_magnetics` (per-pole gaps, smooth saturation). The states
 are the deviations ``i_k - i0`` so that they start at zero for any bias.
@@ -94,6 +105,11 @@ def amb_actuator(name: str = "amb_actuator", *, pole_model: PoleModel = "coupled
     w_a = t1.parameter(b, "amplifier_bandwidth", unit="rad/s",
                        description="current-loop bandwidth of the amplifiers (first-order lag)",
                        bounds=(1e-3, 1e9))
+    power = t1.parameter(b, "amplifier_power", unit="1",
+                         description="1: amplifiers powered, 0: power lost (coils decay freely)",
+                         bounds=(0.0, 1.0), tunable=True)
+    tau = t1.parameter(b, "coil_time_constant", unit="s",
+                       description="L/R decay time of an unpowered coil pair", bounds=(1e-6, 1e3))
 
     ix_ref = b.input("ix_ref", unit="A", description="control-current demand, x axis")
     iy_ref = b.input("iy_ref", unit="A", description="control-current demand, y axis")
@@ -106,7 +122,8 @@ def amb_actuator(name: str = "amb_actuator", *, pole_model: PoleModel = "coupled
     width = 1e-4 * i_max
     demand = pair_currents(i0, ix_ref, iy_ref)
     for s, d in zip(states, demand):
-        b.der(s, w_a * (smooth_clamp(d, 0.0, i_max, width=width) - i0 - s))
+        b.der(s, power * (w_a * (smooth_clamp(d, 0.0, i_max, width=width) - i0 - s))
+              - (1.0 - power) * (i0 + s) / tau)
     coil = [i0 + s for s in states]
     mag = AMBMagnetics(gap=gap, pole_area=area, turns=turns, pole_half_angle=alpha,
                        saturation_flux_density=b_sat, saturation_sharpness=n_sat,
