@@ -81,10 +81,7 @@ def compose(
     sym = "MX" if any(c.sym == "MX" for c in insts.values()) else "SX"
     S = ca.SX if sym == "SX" else ca.MX
     clocked = [k for k, c in insts.items() if c.clock is not None]
-    if len(clocked) > 1:
-        raise ComponentError(
-            f"{name}: at most one clocked (discrete-time) component can be composed, found {clocked}"
-        )
+    _check_clocks(name, insts, clocked)
 
     # --- connections -------------------------------------------------------
     driven: dict[tuple[str, int], tuple[str, int]] = {}
@@ -240,6 +237,25 @@ def compose(
         states=tuple(states), discrete_states=tuple(dstates), clock=clock,
         f=f, g=g, h=h, sym=sym,
     )
+
+
+def _check_clocks(name: str, insts: Mapping[str, Component], clocked: Sequence[str]) -> None:
+    """Several clocked components compose only if they tick together.
+
+    Their period parameters must be fixed (not tunable) and equal; the
+    composite ticks with the first one's period parameter, so a scenario must
+    not override one of them alone (e.g. two AMB controllers at 10 kHz).
+    """
+    periods = []
+    for k in clocked:
+        q = insts[k].parameter(insts[k].clock.period_parameter)
+        if q.tunable and len(clocked) > 1:
+            raise ComponentError(f"{name}: {k}.{q.name}: several clocked components need fixed "
+                                 f"(non-tunable) sample periods, found a tunable one")
+        periods.append((f"{k}.{q.name}", q.value))
+    if len({v for _, v in periods}) > 1:
+        raise ComponentError(f"{name}: clocked components must share one sample period, "
+                             f"found {dict(periods)}")
 
 
 def _vcat(S, items):

@@ -17,6 +17,7 @@ BUILTIN: dict[str, str] = {
     "jeffcott": "rotorcosim.models.jeffcott:jeffcott",
     "rotor": "rotorcosim.models.rotor.table1:rotor",
     "rotor_fe": "rotorcosim.models.rotor.table1:rotor_fe",
+    "rotor_two_plane": "rotorcosim.models.rotor.table1:rotor_two_plane",
     "amb": "rotorcosim.models.bearings.amb:amb",
     "amb_controller": "rotorcosim.models.bearings.amb_controller:amb_controller",
     "amb_actuator": "rotorcosim.models.bearings.amb_actuator:amb_actuator",

@@ -18,10 +18,11 @@ Example
 
 from __future__ import annotations
 
-from typing import Mapping
+from typing import Literal, Mapping
 
 from ..component import Component, ComponentBuilder, ComponentError
 from ..compose import compose
+from ..table1 import table1_entries, table1_parameters
 from .amb_actuator import actuator_linearization, amb_actuator
 from .amb_controller import amb_controller
 from .amb_magnetics import PoleModel
@@ -38,6 +39,7 @@ def _junction() -> Component:
 
 
 def amb(name: str = "amb", *, pole_model: PoleModel = "coupled",
+        machine: Literal["single_plane", "two_plane"] = "single_plane",
         parameters: Mapping[str, float] | None = None) -> Component:
     """Controller + actuator as one component (same outer ports as the conventions' ``amb``).
 
@@ -53,6 +55,10 @@ def amb(name: str = "amb", *, pole_model: PoleModel = "coupled",
         Component name.
     pole_model:
         Magnetic circuit of the actuator (see :mod:`.amb_magnetics`).
+    machine:
+        ``"single_plane"`` (Table 1, Fig. 5) or ``"two_plane"``: one of the two
+        AMBs of the drop machine, controller defaults from
+        ``[two_plane.amb_controller]`` of ``table1.toml`` (half the rotor mass).
     parameters:
         Overrides by composite name, e.g. ``{"controller.zeta": 0.3}``.
 
@@ -62,7 +68,14 @@ def amb(name: str = "amb", *, pole_model: PoleModel = "coupled",
     >>> c.parameter("controller.counter_force_amplitude").value
     100.0
     """
+    if machine not in ("single_plane", "two_plane"):
+        raise ComponentError(f"{name}: machine: expected 'single_plane' or 'two_plane', "
+                             f"found {machine!r}")
     parameters = dict(parameters or {})
+    if machine == "two_plane":
+        parameters = {**{f"controller.{k}": v
+                         for k, v in table1_parameters("two_plane.amb_controller").items()},
+                      **parameters}
     for key in parameters:
         if not key.startswith(("controller.", "actuator.")):
             raise ComponentError(
@@ -83,6 +96,11 @@ def amb(name: str = "amb", *, pole_model: PoleModel = "coupled",
         ctrl = amb_controller(parameters=ctrl_par)
     except ComponentError as exc:
         raise ComponentError(f"{name}: {exc}") from None
+    if machine == "two_plane":
+        for key, entry in table1_entries("two_plane.amb_controller").items():
+            if entry.unit != ctrl.parameter(key).unit:
+                raise ComponentError(f"[two_plane.amb_controller] {key}: unit {entry.unit!r} does "
+                                     f"not match amb_controller.{key} {ctrl.parameter(key).unit!r}")
     return compose(
         name,
         {"port": _junction(), "controller": ctrl, "actuator": act},

@@ -13,6 +13,11 @@
 * :func:`rotor` — builtin ``rotor``: the single-plane rigid rotor component.
 * :func:`rotor_fe` — builtin ``rotor_fe``: modal-reduced Table 1 FE rotor with
   stations ``amb``, ``tdb``, ``seal`` and bend inputs ``psi_u``, ``psi_v`` at ``seal``.
+* :func:`rotor_two_plane` — builtin ``rotor_two_plane``: the Table 1 FE rotor
+  free at both bearing planes (``drive_end="amb2"``), modal-reduced, stations
+  ``tdb``, ``amb``, ``amb2``, ``tdb2`` for two ``amb`` and two ``tdb``
+  components, spin free by default (the drop machine, ``[two_plane]`` of
+  ``table1.toml``).
 
 Example
 -------
@@ -35,6 +40,7 @@ from .elements import PointMass, RigidSupport
 from .geometry import Placement, RotorGeometry, load_rotor_geometry
 from .model import RotorModel
 from .reduction import modal_reduction
+from .spin import SpinModel
 
 __all__ = [
     "TABLE1_GEOMETRY_FILE",
@@ -43,7 +49,12 @@ __all__ = [
     "table1_rotor_parameters",
     "rotor",
     "rotor_fe",
+    "rotor_two_plane",
+    "TWO_PLANE_STATIONS",
 ]
+
+#: Stations of the two-plane machine, non-drive end first.
+TWO_PLANE_STATIONS = ("tdb", "amb", "amb2", "tdb2")
 
 _DATA = Path(__file__).resolve().parent.parent / "data"
 #: FE geometry of the Table 1 rotor.
@@ -123,8 +134,11 @@ def table1_rotor(*, model: Literal["fe", "single_plane"] = "fe",
                      rotary_inertia=rotary_inertia, gyroscopic=gyroscopic)
 
 
-def rotor() -> Component:
+def rotor(*, spin: SpinModel = "constant") -> Component:
     """Builtin ``rotor``: single-plane rigid rotor with the Table 1 defaults.
+
+    ``spin="free"`` makes speed and angle states (polar inertia from
+    ``[rotor.spin]``), see :func:`~.component.rigid_rotor_component`.
 
     States ``x, y, vx, vy``; parameters ``mass, unbalance_eccentricity,
     unbalance_phase, speed, gravity``; inputs ``fx_amb, fy_amb, fx_tdb, fy_tdb``;
@@ -140,11 +154,14 @@ def rotor() -> Component:
     return rigid_rotor_component(name="rotor", mass=p["mass"],
                                  unbalance_eccentricity=p["unbalance_eccentricity"],
                                  unbalance_phase=p["unbalance_phase"], speed=p["speed"],
-                                 gravity=p["gravity"], stations=("amb", "tdb"))
+                                 gravity=p["gravity"], stations=("amb", "tdb"), spin=spin,
+                                 polar_inertia=table1_parameters("rotor.spin")["polar_inertia"])
 
 
-def rotor_fe() -> Component:
+def rotor_fe(*, spin: SpinModel = "constant") -> Component:
     """Builtin ``rotor_fe``: modal-reduced Table 1 FE rotor (drive-end support built in).
+
+    ``spin="free"`` makes speed and angle states (polar inertia of the shaft).
 
     Stations ``amb``, ``tdb``, ``seal``; bend inputs ``psi_u``, ``psi_v`` at
     ``seal``; modes below ``[rotor.fe] reduction_cutoff`` plus static correction.
@@ -161,4 +178,33 @@ def rotor_fe() -> Component:
                           correction_stations=("amb", "tdb", "seal"), bend_station="seal")
     return rotor_fe_component(red, name="rotor_fe", stations=("amb", "tdb", "seal"),
                               bend_station="seal", speed=p["speed"], gravity=p["gravity"],
-                              description="Table 1 FE rotor, modal-reduced (Keogh eq 30-40)")
+                              description="Table 1 FE rotor, modal-reduced (Keogh eq 30-40)",
+                              spin=spin)
+
+
+def rotor_two_plane(*, spin: SpinModel = "free") -> Component:
+    """Builtin ``rotor_two_plane``: the Table 1 FE rotor on two bearing planes.
+
+    The FE rotor of :func:`table1_rotor` with no built-in support
+    (``drive_end="amb2"``), reduced to the modes below ``[rotor.fe]
+    reduction_cutoff`` (the two rigid modes per plane and the bending modes)
+    plus static correction at the four stations; gravity along ``-y``. Stations
+    ``tdb``, ``amb`` (non-drive end) and ``amb2``, ``tdb2`` (drive end) take two
+    ``amb`` and two ``tdb`` components. ``spin="free"`` (default): the speed is a
+    state (start ``[two_plane] speed``), braked by the TDB friction torques
+    (inputs ``torque_tdb``, ``torque_tdb2``) and driven by ``drive_torque``.
+
+    Example
+    -------
+    >>> c = rotor_two_plane()
+    >>> [i.name for i in c.inputs][-3:]
+    ['torque_amb2', 'torque_tdb2', 'drive_torque']
+    """
+    p = table1_rotor_parameters()
+    machine = table1_parameters("two_plane")
+    cutoff = _load_fe()["reduction_cutoff"]
+    red = modal_reduction(table1_rotor(drive_end="amb2"), cutoff=cutoff, static_correction=True,
+                          correction_stations=TWO_PLANE_STATIONS)
+    return rotor_fe_component(red, name="rotor_two_plane", stations=TWO_PLANE_STATIONS,
+                              speed=machine["speed"], gravity=p["gravity"], spin=spin,
+                              description="Table 1 FE rotor on two bearing planes, modal-reduced")
