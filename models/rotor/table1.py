@@ -182,7 +182,7 @@ def rotor_fe(*, spin: SpinModel = "constant") -> Component:
                               spin=spin)
 
 
-def rotor_two_plane(*, spin: SpinModel = "free") -> Component:
+def rotor_two_plane(*, spin: SpinModel = "free", static_correction: bool = True) -> Component:
     """Builtin ``rotor_two_plane``: the Table 1 FE rotor on two bearing planes.
 
     The FE rotor of :func:`table1_rotor` with no built-in support
@@ -193,6 +193,8 @@ def rotor_two_plane(*, spin: SpinModel = "free") -> Component:
     ``amb`` and two ``tdb`` components. ``spin="free"`` (default): the speed is a
     state (start ``[two_plane] speed``), braked by the TDB friction torques
     (inputs ``torque_tdb``, ``torque_tdb2``) and driven by ``drive_torque``.
+    ``static_correction=False`` keeps only the modes (the fastest basis vector
+    drops from 156 to 13 krad/s; the local flexibility at the stations is lost).
 
     Example
     -------
@@ -203,7 +205,8 @@ def rotor_two_plane(*, spin: SpinModel = "free") -> Component:
     p = table1_rotor_parameters()
     machine = table1_parameters("two_plane")
     cutoff = _load_fe()["reduction_cutoff"]
-    red = modal_reduction(table1_rotor(drive_end="amb2"), cutoff=cutoff, static_correction=True,
+    red = modal_reduction(table1_rotor(drive_end="amb2"), cutoff=cutoff,
+                          static_correction=static_correction,
                           correction_stations=TWO_PLANE_STATIONS)
     return rotor_fe_component(red, name="rotor_two_plane", stations=TWO_PLANE_STATIONS,
                               speed=machine["speed"], gravity=p["gravity"], spin=spin,
