@@ -14,7 +14,7 @@ import inspect
 import logging
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Callable, Literal, Mapping, Sequence
 
 from .execution import Execution, ExecutionReport, _metadata, _results, simulate
 from .loading import load_scenario
@@ -183,14 +183,15 @@ def execute_scenario(scenario: Scenario, *, quiet: bool | None = None,
     return _results(ts, report, meta)
 
 
-def _reference_results(scenario: Scenario, *, quiet: bool | None) -> Results:
+def _reference_results(scenario: Scenario, *, quiet: bool | None,
+                       method: str = "cvodes") -> Results:
     """The monolithic reference: ``rotorcosim.cosim.reference:run_reference(scenario)``."""
     try:
         mod = importlib.import_module("rotorcosim.cosim.reference")
     except ImportError as exc:
         raise ScenarioError(scenario.origin, "", f"reference runs need "
                             f"rotorcosim.cosim.reference, which is not available ({exc})") from None
-    res = mod.run_reference(scenario, quiet=quiet)
+    res = mod.run_reference(scenario, quiet=quiet, method=method)
     if not isinstance(res, Results):
         raise TypeError("run_reference must return a rotorcosim.cosim.results.Results")
     return res
@@ -200,7 +201,8 @@ def run_scenario(scenario: str | Path | Scenario, *, out_dir: str | Path,
                  reference: bool = False, quiet: bool | None = None,
                  plots: bool = True,
                  fmu_resolver: Callable[..., Path | Slave] | None = None,
-                 engine: Engine | None = None) -> RunResult:
+                 engine: Engine | None = None,
+                 reference_method: Literal["cvodes", "fmu"] = "cvodes") -> RunResult:
     """Run a scenario file (or builtin scenario name) and write its result files.
 
     Parameters
@@ -214,6 +216,12 @@ def run_scenario(scenario: str | Path | Scenario, *, out_dir: str | Path,
     reference:
         Run the monolithic reference model (the same components composed and
         integrated as one model) instead of the FMU co-simulation.
+    reference_method:
+        How the reference integrates: ``"cvodes"`` (variable-step BDF, the
+        accuracy reference) or ``"fmu"`` (the composed model as one FMU with the
+        components' RK4 map, stepped at the scenario's step: no coupling error,
+        much faster for stiff contact systems); see
+        :func:`~rotorcosim.cosim.reference.run_reference`.
     quiet:
         ``True``: no progress bar; ``False``: always; ``None``: only on a TTY.
     plots:
@@ -259,7 +267,7 @@ def run_scenario(scenario: str | Path | Scenario, *, out_dir: str | Path,
     files = {"csv": out / "results.csv", "hdf5": out / "results.h5"}
     streamed = None
     if reference:
-        results = _reference_results(scn, quiet=quiet)
+        results = _reference_results(scn, quiet=quiet, method=reference_method)
     elif scn.outputs.stream:
         results, streamed = _execute_streamed(scn, files, quiet=quiet,
                                               fmu_resolver=fmu_resolver)

@@ -151,6 +151,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--out", metavar="DIR", default=None, help="output folder")
     r.add_argument("--reference", action="store_true",
                    help="run the monolithic reference model instead of the co-simulation")
+    r.add_argument("--reference-method", choices=["cvodes", "fmu"], default="cvodes",
+                   help="integration of --reference: cvodes (variable-step BDF, default) or fmu "
+                        "(the composed model as one RK4 FMU at the scenario's step)")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     r.add_argument("--step", type=float, default=None, metavar="SECONDS",
                    help="communication step for an SSP system that does not carry one")

@@ -14,7 +14,7 @@ __all__ = ["main_run"]
 
 
 def main_run(args) -> int:
-    """``rotorcosim run [SCENARIO] [--out DIR] [--reference] [--engine E] [-q]`` (the CLI's).
+    """``rotorcosim run [SCENARIO] [--out DIR] [--reference [--reference-method M]] [--engine E] [-q]``.
 
     ``SCENARIO`` defaults to the builtin ``fig9`` scenario (``jeffcott`` where
     that is not installed); ``--out`` defaults to ``runs/<scenario name>``;
@@ -30,7 +30,8 @@ def main_run(args) -> int:
         scn = load_scenario(name, step=getattr(args, "step", None))
         out = Path(args.out) if getattr(args, "out", None) else Path("runs") / scn.name
         result = run_scenario(scn, out_dir=out, reference=bool(getattr(args, "reference", False)),
-                              quiet=quiet, engine=getattr(args, "engine", None))
+                              quiet=quiet, engine=getattr(args, "engine", None),
+                              reference_method=getattr(args, "reference_method", "cvodes"))
     except ScenarioError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
