@@ -128,9 +128,13 @@ def rolling_ratio(bore_radius: float, clearance: float) -> float:
     return bore_radius / clearance
 
 
-def energy_balance(results, *, rotor: str, tdbs: Sequence[str], ambs: Sequence[str],
-                   stations: Sequence[str]) -> dict[str, Any]:
-    """Energy bookkeeping of a drop run (see the module docstring); J and relative residual."""
+def energy_balance(results, *, rotor: str, tdbs: Sequence[str],
+                   amb_stations: Sequence[str]) -> dict[str, Any]:
+    """Energy bookkeeping of a drop run (see the module docstring); J and relative residual.
+
+    ``amb_stations``: rotor stations whose force work is the AMBs' (``work_<station>``).
+    Needs the energy outputs of a free-spin rotor and of TDBs built with ``energy=True``.
+    """
     def last(name):
         return results[name] - results[name][0]
 
@@ -138,7 +142,7 @@ def energy_balance(results, *, rotor: str, tdbs: Sequence[str], ambs: Sequence[s
               + sum(last(f"{b}.stored_energy") for b in tdbs))
     dissipated = last(f"{rotor}.energy_damping") + sum(last(f"{b}.energy_dissipated")
                                                       for b in tdbs)
-    amb_work = sum(last(f"{rotor}.work_{s}") for s in stations)
+    amb_work = sum(last(f"{rotor}.work_{s}") for s in amb_stations)
     work = amb_work + last(f"{rotor}.work_drive") + sum(last(f"{b}.work_base") for b in tdbs)
     residual = stored + dissipated - work
     scale = max(float(dissipated[-1]), 1e-300)
@@ -198,7 +202,7 @@ def summarize(results, *, rotor: str = "rotor", tdbs: Sequence[str] = ("tdb1", "
             "rolling_ratio_eq46": -rolling,
             "whirl_ratio_over_eq46": (abs(ratio) / rolling if ratio is not None else None),
         })
-    balance = energy_balance(results, rotor=rotor, tdbs=tdbs, ambs=ambs, stations=amb_stations)
+    balance = energy_balance(results, rotor=rotor, tdbs=tdbs, amb_stations=amb_stations)
     out: dict[str, Any] = {
         "scenario": scn.name,
         "drop_time_s": t_drop,
