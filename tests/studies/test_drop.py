@@ -117,24 +117,24 @@ def test_energy_balance_arithmetic():
 
 
 @pytest.mark.slow
-def test_drop_cosimulation_follows_the_monolithic_model(drop_run):
+def test_drop_cosimulation_follows_the_monolithic_model():
     """Co-simulation against the monolithic model (one RK4 FMU, no coupling error).
 
     The rub after the drop is sensitive: a deviation grows about e-fold every 5 ms
-    (README "Drop test"), so at the scenario's 2 us step the orbits agree within 1 %
-    of the clearance for the first 20 ms after the drop (0.3-0.4 % measured; 1.3-1.9 %
-    at 30 ms, ~40 % at 50 ms).
+    (README "Drop test"), so at a 2 us step the orbits agree within 1 % of the
+    clearance for the first 20 ms after the drop (0.3-0.4 % measured; 1.3-1.9 % at
+    30 ms, 24-42 % at 50 ms; at the scenario's 1 us: 0.3-0.5 % at 30 ms, 18-25 % at 50 ms).
     """
     window = 0.02
-    ref = run_reference(_short("drop", stop=DROP + window), method="fmu")
-    n = len(ref.time)
-    np.testing.assert_allclose(drop_run.time[:n], ref.time, rtol=0, atol=1e-12)
+    scn = _short("drop", stop=DROP + window, step="2e-6")  # both at 2 us: a shorter test
+    co = execute_scenario(scn, quiet=True)
+    ref = run_reference(scn, method="fmu")
+    np.testing.assert_allclose(co.time, ref.time, rtol=0, atol=1e-12)
     after = ref.time >= DROP
     for st in ("tdb", "tdb2"):
-        d = np.hypot(drop_run[f"rotor.x_{st}"][:n] - ref[f"rotor.x_{st}"],
-                     drop_run[f"rotor.y_{st}"][:n] - ref[f"rotor.y_{st}"])
+        d = np.hypot(co[f"rotor.x_{st}"] - ref[f"rotor.x_{st}"],
+                     co[f"rotor.y_{st}"] - ref[f"rotor.y_{st}"])
         assert d[after].max() < 0.01 * CLEARANCE
     # both TDBs are hit in the window, and the speed follows
     assert ref["tdb1.f_normal"].max() > 1e3 and ref["tdb2.f_normal"].max() > 1e3
-    assert drop_run["rotor.speed_out"][n - 1] == pytest.approx(ref["rotor.speed_out"][-1],
-                                                               rel=1e-3)
+    assert co["rotor.speed_out"][-1] == pytest.approx(ref["rotor.speed_out"][-1], rel=1e-3)
