@@ -1,20 +1,20 @@
 """Drop scenarios: co-simulation against the monolithic model, wall time and agreement.
 
-Command (run by hand; ~20 minutes on a 2-core machine for both full scenarios)::
+Command (run by hand; ~30 minutes on a 2-core machine for both full scenarios)::
 
     .venv/bin/python benchmarks/bench_drop.py [--scenario drop drop_backward]
         [--stop 0.6] [--json drop_bench.json] [--cvodes]
 
 For each builtin scenario (``drop``: rotating-race TDBs, mu 0.05; ``drop_backward``:
 non-rotating TDBs, mu 0.3; AMB power loss at 0.1 s, Jacobi with linear
-extrapolation at 2 us):
+extrapolation at 1 us):
 
 * co-simulation: :func:`~rotorcosim.cosim.run.execute_scenario` (five FMUs, the
   compiled loop), wall time of the run from its report (the FMUs built and
   instantiated beforehand);
 * monolithic FMU: :func:`~rotorcosim.cosim.reference.run_reference` with
-  ``method="fmu"`` (the composed model as one RK4 FMU stepped at 2 us with the
-  finest component's internal step, 0.2 us); the time of a second call is listed
+  ``method="fmu"`` (the composed model as one RK4 FMU stepped at 1 us with the
+  finest component's internal step, 0.1 us); the time of a second call is listed
   (the FMU build cached, composing the model included);
 * with ``--cvodes``: the CVODES reference too (about 30 min per 0.15 s here).
 

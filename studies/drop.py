@@ -10,7 +10,8 @@ and the energy balance.
 Whirl (:func:`whirl_series`): the complex orbit ``z = x + i y`` of the rotor
 at the TDB plane, its unwrapped phase fitted by a straight line over sliding
 windows gives the whirl frequency ``omega`` (rad/s, positive in the sense of
-rotation); ``omega / Omega`` is compared with the rolling value of eq 46,
+rotation); a window counts as whirl when the phase advances steadily (a tenth of
+a turn or more, straight-line fit ``R^2 >= 0.9``) while in contact; ``omega / Omega`` is compared with the rolling value of eq 46,
 ``omega = -(R_b / c_rb) Omega`` for backward whirl (:func:`rolling_ratio`).
 
 Energy balance (:func:`energy_balance`): the change of the stored energy
@@ -53,6 +54,8 @@ class WhirlSeries:
         Phase travelled in the window, in turns (signed).
     contact:
         Fraction of the window in contact (1 if no contact signal was given).
+    linearity:
+        ``R^2`` of the straight-line fit of the phase (1: a steady whirl).
     """
 
     time: np.ndarray
@@ -60,6 +63,7 @@ class WhirlSeries:
     speed: np.ndarray
     turns: np.ndarray
     contact: np.ndarray
+    linearity: np.ndarray
 
     @property
     def ratio(self) -> np.ndarray:
@@ -85,35 +89,38 @@ def whirl_series(t, x, y, speed, *, window_s: float = 0.01, contact=None,
     speed = np.asarray(speed, float)
     inside = np.ones(t.size, bool) if contact is None else np.asarray(contact) > 0.5
     t0 = float(t[0]) if start is None else float(start)
-    centres, freq, spd, turns, cont = [], [], [], [], []
+    rows = []
     a = t0
     while a + window_s <= t[-1] + 1e-12:
         m = (t >= a) & (t <= a + window_s)
         if m.sum() >= 3:
-            slope = np.polyfit(t[m] - a, phase[m], 1)[0]
-            centres.append(a + 0.5 * window_s)
-            freq.append(slope)
-            spd.append(float(np.mean(speed[m])))
-            turns.append(slope * window_s / (2 * np.pi))
-            cont.append(float(np.mean(inside[m])))
+            slope, icpt = np.polyfit(t[m] - a, phase[m], 1)
+            resid = phase[m] - (slope * (t[m] - a) + icpt)
+            spread = float(np.sum((phase[m] - phase[m].mean()) ** 2))
+            r2 = 1.0 - float(np.sum(resid**2)) / spread if spread > 0 else 0.0
+            rows.append((a + 0.5 * window_s, slope, float(np.mean(speed[m])),
+                         slope * window_s / (2 * np.pi), float(np.mean(inside[m])), r2))
         a += 0.5 * window_s
-    return WhirlSeries(*(np.asarray(v, float) for v in (centres, freq, spd, turns, cont)))
+    cols = np.asarray(rows, float).reshape(-1, 6).T
+    return WhirlSeries(*cols)
 
 
-def classify_whirl(series: WhirlSeries, *, min_turns: float = 0.5, min_contact: float = 0.5,
+def classify_whirl(series: WhirlSeries, *, min_turns: float = 0.1, min_linearity: float = 0.9,
+                   min_contact: float = 0.5,
                    min_share: float = 0.2) -> tuple[WhirlDirection, float | None]:
     """Direction and frequency ratio of the whirl that dominates ``series``.
 
-    A window whirls if the orbit turns at least ``min_turns`` in it while the
-    rotor is in contact for ``min_contact`` of it; forward if it turns with the
-    rotation, backward against it. The TDB's direction is the more frequent of
+    A window whirls if the orbit turns steadily in it (at least ``min_turns``,
+    phase fit ``R^2 >= min_linearity``) while the rotor is in contact for
+    ``min_contact`` of it; forward if it turns with the rotation, backward
+    against it. The TDB's direction is the more frequent of
     the two if whirling windows are at least ``min_share`` of all windows
     (else ``"none"``); the ratio is the median ``omega / Omega`` of the windows
     of that direction.
     """
     ratio = series.ratio
-    whirling = ((np.abs(series.turns) >= min_turns) & (series.contact >= min_contact)
-                & np.isfinite(ratio))
+    whirling = ((np.abs(series.turns) >= min_turns) & (series.linearity >= min_linearity)
+                & (series.contact >= min_contact) & np.isfinite(ratio))
     if series.time.size == 0 or whirling.sum() < min_share * series.time.size:
         return "none", None
     forward = whirling & (ratio > 0)
