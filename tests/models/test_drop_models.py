@@ -176,6 +176,13 @@ def test_amplifier_power_loss_decays_with_the_coil_time_constant():
     # powered: the currents stay at the bias for a centred rotor and zero demand
     r = simulate(act, t)
     np.testing.assert_allclose(r.output("i_px"), i0, rtol=1e-12)
+    # re-powered after the loss: back to the bias with the amplifier bandwidth
+    off = simulate(act, np.linspace(0.0, tau, 11), parameters={"amplifier_power": 0.0})
+    w_a = act.parameter("amplifier_bandwidth").value
+    t2 = np.linspace(0.0, 5.0 / w_a, 11)
+    on = simulate(act, t2, x0=off.x[-1])
+    gap = i0 - off.output("i_px")[-1]
+    np.testing.assert_allclose(i0 - on.output("i_px"), gap * np.exp(-w_a * t2), rtol=1e-6)
 
 
 def test_two_plane_amb_and_composition_of_two_clocks():
