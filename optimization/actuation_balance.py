@@ -19,8 +19,8 @@ from __future__ import annotations
 import cmath
 import functools
 import math
-from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from dataclasses import dataclass, field
+from typing import Literal, Mapping
 
 import casadi as ca
 import numpy as np
@@ -28,15 +28,136 @@ import numpy as np
 from ..models.component import ComponentError
 
 from .actuation_command import Actuation
-from .actuation_plant import _c, _cmul, _cx, _wrap
-from .problem import ContactProblem
+from .actuation_plant import (ActuationLimits, AMBModel, PoleModel, SynchronousAMB, TDBDrive, _c,
+                              _cmul, _cx, _wrap, synchronous_amb, tdb_drive)
+from .problem import ContactProblem, TDBContact, table1_contact, table1_problem
 
-if TYPE_CHECKING:  # annotations only: ActuationProblem itself uses passive_rub_force
-    from .actuation import ActuationProblem
-
-__all__ = ["rub_balance_function", "effective_unbalance", "contact_free_orbit",
+__all__ = ["Variant", "ActuationProblem", "actuation_problem", "rub_balance_function", "effective_unbalance", "contact_free_orbit",
            "passive_rub_force", "tangential_deficit", "RubEquilibrium", "ActuationAssessment",
            "assess_actuation", "bounce_threshold"]
+
+
+# =============================================================================
+# the problem
+# =============================================================================
+Variant = Literal["paper-eq52", "refined"]
+
+
+@dataclass(frozen=True)
+class ActuationProblem:
+    """Rotor/AMB/TDB data, models and limits of the actuation problem.
+
+    Attributes
+    ----------
+    problem:
+        System data (:class:`~.problem.ContactProblem`).
+    variant:
+        ``"paper-eq52"`` (prescribed rigid TDB, paper friction) or ``"refined"``
+        (ring on its mount, drive dynamics, Hertzian contact).
+    amb:
+        :class:`SynchronousAMB`.
+    drive:
+        :class:`TDBDrive`.
+    contact:
+        Hertzian contact data (refined), or ``None`` for a rigid contact.
+    limits:
+        :class:`ActuationLimits`.
+    unbalance_phase:
+        ``beta`` of the rotor (rad): the unbalance is ``m e Omega^2 exp(i (Omega t + beta))``.
+    """
+
+    problem: ContactProblem
+    variant: Variant
+    amb: SynchronousAMB
+    drive: TDBDrive
+    contact: TDBContact | None
+    limits: ActuationLimits = field(default_factory=ActuationLimits)
+    unbalance_phase: float = 0.0
+
+    def __post_init__(self):
+        p = self.problem
+        za = self.amb.dynamic_stiffness - p.m_r * p.speed**2
+        if not za.real < 0.0:
+            raise ComponentError(
+                f"ActuationProblem: the formulation needs the rotor above the AMB critical speed "
+                f"(Re Z_amb < m Omega^2: rotor pressed into the TDB at every contact angle); "
+                f"found Re Z_amb = {self.amb.dynamic_stiffness.real:.4g} N/m >= m Omega^2 = "
+                f"{p.m_r * p.speed**2:.4g} N/m")
+        if self.variant == "paper-eq52" and (self.contact is not None or not self.drive.prescribed):
+            raise ComponentError("ActuationProblem: variant 'paper-eq52' needs a rigid contact "
+                                 "(contact=None) and a prescribed TDB (tdb_drive(prescribed=True))")
+
+    @property
+    def unbalance(self) -> complex:
+        """``m e Omega^2 exp(i beta)`` (N, rotating frame)."""
+        p = self.problem
+        fx, fy = p.unbalance(self.unbalance_phase)  # the rotating-frame unbalance at t = 0
+        return complex(float(fx), float(fy))
+
+    @property
+    def weight(self) -> float:
+        return self.problem.m_r * self.limits.gravity
+
+    @functools.cached_property
+    def max_whirl_amplitude(self) -> float:
+        """``min(stroke, c_ra - c_rb - margin, force-limited amplitude)`` (m)."""
+        p, lim = self.problem, self.limits
+        eps = min(lim.stroke, p.c_ra - p.c_rb - lim.amb_clearance_margin)
+        if not self.drive.prescribed:
+            f_rub = passive_rub_force(self)
+            inertia = self.drive.base_mass * p.speed**2 * abs(self.drive.coupling_gain)
+            if inertia > 0:
+                eps = min(eps, (lim.actuator_force - f_rub) / inertia)
+        if not eps > 0:
+            raise ComponentError(f"ActuationProblem: no whirl amplitude is within the limits "
+                                 f"(stroke {lim.stroke} m, c_ra - c_rb - margin = "
+                                 f"{p.c_ra - p.c_rb - lim.amb_clearance_margin} m)")
+        return eps
+
+    @property
+    def max_counter_force(self) -> float:
+        """Rated AMB force less the weight (N); the feedback reserve is a constraint."""
+        f = self.limits.amb_force - self.weight
+        if not f > 0:
+            raise ComponentError(f"ActuationProblem: the AMB rating {self.limits.amb_force} N does "
+                                 f"not carry the weight {self.weight:.1f} N")
+        return f
+
+
+def actuation_problem(problem: ContactProblem | None = None, *, variant: Variant = "refined",
+                      amb_model: AMBModel = "describing-function",
+                      pole_model: PoleModel = "independent",
+                      amb_parameters: Mapping[str, float] | None = None,
+                      tdb_parameters: Mapping[str, float] | None = None,
+                      contact: TDBContact | Literal["rigid"] | None = None,
+                      limits: ActuationLimits | None = None,
+                      unbalance_phase: float = 0.0) -> ActuationProblem:
+    """Assemble an :class:`ActuationProblem` (defaults: Table 1, the Fig. 9 AMB).
+
+    ``variant="paper-eq52"`` implies the ideal AMB, a prescribed TDB and a rigid contact.
+
+    Example
+    -------
+    >>> ap = actuation_problem(variant="paper-eq52")
+    >>> ap.amb.model, ap.drive.prescribed, ap.contact is None
+    ('ideal', True, True)
+    """
+    p = problem if problem is not None else table1_problem()
+    lim = limits if limits is not None else ActuationLimits()
+    if variant == "paper-eq52":
+        return ActuationProblem(p, variant, synchronous_amb(p, model="ideal"),
+                                tdb_drive(p, prescribed=True), None, lim, unbalance_phase)
+    if variant != "refined":
+        raise ComponentError(f"actuation_problem: variant: expected 'paper-eq52' or 'refined', "
+                             f"found {variant!r}")
+    if contact is None:
+        contact = table1_contact()
+    elif contact != "rigid" and not isinstance(contact, TDBContact):
+        raise ComponentError(f"actuation_problem: contact: expected a TDBContact, 'rigid' or "
+                             f"None, found {contact!r}")
+    amb = synchronous_amb(p, model=amb_model, pole_model=pole_model, parameters=amb_parameters)
+    return ActuationProblem(p, variant, amb, tdb_drive(p, parameters=tdb_parameters),
+                            None if contact == "rigid" else contact, lim, unbalance_phase)
 
 
 # =============================================================================

@@ -120,27 +120,17 @@ def _amb_parameters(pole_model: PoleModel, parameters: Mapping[str, float] | Non
 
 
 def _amb_transfers(P: Mapping[str, float], omega: float):
-    """``(G, H)``: current demand per metre (PID at ``exp(i omega Ts)`` after the sensor lag)
+    """``(G, H)``: current demand per metre (the controller's response, sensor lag and PID)
     and delivered current per demand (zero-order hold and amplifier lag) at ``omega``."""
-    from ..models.bearings.amb_controller import pid_gains
+    from ..models.bearings.amb_controller import controller_frequency_response, \
+        sample_hold_response
+    from ..models.bearings.linear import first_order_lag_response
 
-    c = "controller."
-    Ts = P[c + "sample_period"]
-    g = pid_gains(P[c + "omega_n"], P[c + "zeta"], P[c + "plant_current_gain"],
-                  P[c + "plant_negative_stiffness"], P[c + "plant_mass"], sample_period=Ts,
-                  sensor_bandwidth=P[c + "sensor_bandwidth"],
-                  amplifier_bandwidth=P[c + "plant_amplifier_bandwidth"],
-                  integral_frequency=P[c + "integral_frequency"])
-    kp = P[c + "kp_override"] if P[c + "kp_override"] >= 0 else g.kp
-    ki = P[c + "ki_override"] if P[c + "ki_override"] >= 0 else g.ki
-    kd = P[c + "kd_override"] if P[c + "kd_override"] >= 0 else g.kd
-    s = 1j * omega
-    z = cmath.exp(s * Ts)
-    C = kp + ki * Ts / (z - 1.0) + kd * (1.0 - 1.0 / z) / Ts
-    sensor = P[c + "sensor_bandwidth"] / (s + P[c + "sensor_bandwidth"])
-    wa = P["actuator.amplifier_bandwidth"]
-    hold = (1.0 - cmath.exp(-s * Ts)) / (s * Ts) * wa / (s + wa)
-    return C * sensor, hold
+    ctrl = {k.split(".", 1)[1]: v for k, v in P.items() if k.startswith("controller.")}
+    G = controller_frequency_response(ctrl, omega)
+    hold = sample_hold_response(ctrl["sample_period"], omega) * \
+        first_order_lag_response(P["actuator.amplifier_bandwidth"], omega)
+    return G, hold
 
 
 def _magnetics(P: Mapping[str, float]):
@@ -288,15 +278,15 @@ def tdb_drive(problem: ContactProblem, *, prescribed: bool = False,
     if prescribed:
         return TDBDrive(1.0 + 0j, 1.0 + 0j, 0j, 0.0, prescribed=True)
     from ..models.bearings.hydraulic import coupling_frequency_response
+    from ..models.bearings.tdb import mount_frequency_response
     from ..models.table1 import table1_parameters
 
     t = {**table1_parameters("tdb"), **dict(parameters or {})}
     W = problem.speed
     Hc = coupling_frequency_response(W, corner=t["coupling_corner_frequency"],
                                      damping=t["coupling_damping"])
-    zb = complex(problem.k_b - problem.m_b * W * W, problem.c_b * W)
-    T = complex(problem.k_b, problem.c_b * W) / zb
-    return TDBDrive(Hc, T, 1.0 / zb, t["base_mass"], t["coupling_corner_frequency"],
+    Hb, T = mount_frequency_response(W, k_b=problem.k_b, c_b=problem.c_b, m_b=problem.m_b)
+    return TDBDrive(Hc, T, Hb, t["base_mass"], t["coupling_corner_frequency"],
                     t["coupling_damping"])
 
 

@@ -71,7 +71,7 @@ def trapped_mode_report(scenario="fig9", *, actuators: str = "tdb",
     """
     from .actuation import assess_actuation, Actuation, optimize_actuation
     from .bounce_modes import find_bounce_orbits
-    from .rub_modes import solve_rub_modes
+    from .rub_modes import VARIANTS, solve_rub_modes
     from .verify import (_scenario, actuation_scenario, problem_from_scenario, verify_actuation,
                          write_scenario)
 
@@ -80,7 +80,7 @@ def trapped_mode_report(scenario="fig9", *, actuators: str = "tdb",
     ap = problem_from_scenario(scn, amb_model=amb_model)
     p = ap.problem
     modes = []
-    for variant in ("paper-eq52", "refined"):
+    for variant in VARIANTS:
         res = solve_rub_modes(p, variant=variant,
                               **({"contact": ap.contact} if variant == "refined" else {}))
         for m in res.modes:

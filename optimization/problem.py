@@ -26,7 +26,10 @@ import math
 from dataclasses import dataclass, fields, replace
 from typing import Literal
 
+from ..models.bearings.linear import linear_amb_coefficients, linear_amb_force
+from ..models.bearings.tdb import mount_frequency_response
 from ..models.component import ComponentError
+from ..models.rotor.elements import unbalance_force
 
 __all__ = ["ContactProblem", "TDBContact", "AMBLaw", "table1_problem", "table1_contact",
            "linear_amb_law", "amb_law_from_position_function", "magnetic_amb_law"]
@@ -131,17 +134,25 @@ class ContactProblem:
     @property
     def k_amb(self) -> float:
         """Linear AMB stiffness ``m_r omega_n^2`` (N/m)."""
-        return self.m_r * self.omega_n**2
+        return linear_amb_coefficients(self.m_r, self.omega_n, self.xi)[0]
 
     @property
     def c_amb(self) -> float:
         """Linear AMB damping ``2 xi omega_n m_r`` (N s/m)."""
-        return 2.0 * self.xi * self.omega_n * self.m_r
+        return linear_amb_coefficients(self.m_r, self.omega_n, self.xi)[1]
+
+    def amb_force(self, position, velocity):
+        """Linear AMB force on the rotor (:func:`~rotorcosim.models.bearings.linear.linear_amb_force`)."""
+        return linear_amb_force(self.m_r, self.omega_n, self.xi, position, velocity)
+
+    def unbalance(self, angle=0.0):
+        """Unbalance force ``(fx, fy)`` at rotor angle ``angle`` (``Omega t + phase``), N."""
+        return unbalance_force(self.m_r * self.e, self.speed, angle)
 
     @property
     def unbalance_force(self) -> float:
         """Unbalance force amplitude ``m_r e Omega^2`` (N); 487.5 N for Table 1."""
-        return self.m_r * self.e * self.speed**2
+        return float(self.unbalance(0.0)[0])
 
     @property
     def period(self) -> float:
@@ -164,7 +175,7 @@ class ContactProblem:
     @property
     def ring_dynamic_compliance(self) -> complex:
         """Ring mount compliance at Omega, ``1 / (k_b - m_b Omega^2 + i c_b Omega)`` (m/N)."""
-        return 1.0 / complex(self.k_b - self.m_b * self.speed**2, self.c_b * self.speed)
+        return mount_frequency_response(self.speed, k_b=self.k_b, c_b=self.c_b, m_b=self.m_b)[0]
 
     def with_(self, **changes: float) -> "ContactProblem":
         """Copy with some values changed (checked).
@@ -372,8 +383,7 @@ def linear_amb_law(problem: ContactProblem) -> AMBLaw:
     import casadi as ca
 
     pos, vel, bias = ca.SX.sym("pos", 2), ca.SX.sym("vel", 2), ca.SX.sym("bias", 2)
-    f = ca.Function("amb_linear", [pos, vel, bias],
-                    [-problem.k_amb * pos - problem.c_amb * vel + bias])
+    f = ca.Function("amb_linear", [pos, vel, bias], [problem.amb_force(pos, vel) + bias])
     return AMBLaw(f, "linear isotropic", "N", True)
 
 

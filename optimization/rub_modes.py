@@ -6,13 +6,20 @@ rotating with the unbalance, an equilibrium. This module finds every such
 equilibrium and classifies it as trapped (a sustainable rub) or unstable by
 the eigenvalues of the rotating-frame equations linearized about it.
 
-Two formulations (``variant``):
+Three formulations (``variant``, :data:`VARIANTS`):
 
 ``"paper-eq52"``
-    Eq 52 exactly: linear isotropic AMB (``omega_n``, ``xi``), Coulomb friction
-    ``mu f_c``, rigid fixed TDB (``eps = c_rb``). Unknowns ``f_c`` and ``phi``
-    (CasADi Newton from a grid of starts); stability from the contact-constrained
-    motion (one coordinate, ``phi``).
+    Eq 52 as the paper writes it: linear isotropic AMB (``omega_n``, ``xi``),
+    Coulomb friction ``mu f_c``, and the rub radius closed by the passive TDB
+    mount (eq 51 ``eps_rb > c_rb``, eq 53's TDB orbit ``eps_rb - c_rb``):
+    ``eps_rb = c_rb + f_c / k_b``. Unknowns ``f_c`` and ``phi`` (CasADi Newton
+    from a grid of starts); stability from the contact-constrained motion of the
+    rotor on the TDB ring on its mount (coordinates ``u_b, v_b, phi``, paper
+    friction) about its equilibrium nearest to the eq-52 root.
+``"paper-eq52-rigid"``
+    The same equation closed by a rigid, fixed TDB (``eps_rb = c_rb``; 4-6 %
+    lower forces for Table 1); stability from the constrained motion of one
+    coordinate, ``phi``.
 ``"refined"``
     The TDB ring on its mount (``m_b``, ``c_b``, ``k_b``) and either the
     Hertzian contact of the TDB component (:class:`~.problem.TDBContact`,
@@ -47,7 +54,7 @@ Example
 >>> from rotorcosim.optimization.problem import table1_problem
 >>> res = solve_rub_modes(table1_problem())
 >>> [(m.name, round(m.contact_force_N, 1), round(m.phase_lag_deg, 2), m.trapped) for m in res.modes]
-[('C1', 1871.7, 36.3, True), ('C2', 1059.0, 149.43, False)]
+[('C1', 1955.1, 38.8, True), ('C2', 1120.5, 148.0, False)]
 """
 
 from __future__ import annotations
@@ -59,14 +66,17 @@ from typing import Literal
 import casadi as ca
 import numpy as np
 
+from ..models.bearings.tdb import mount_force
 from ..models.component import ComponentError
 
 from .problem import AMBLaw, ContactProblem, TDBContact
+from .rub_periodic import periodic_rub, stationary_model
+from .rub_results import RubMode, RubModesResult, RubSolverOptions, Variant, wrap_phase
 
-__all__ = ["eq52_residual", "RotatingModel", "constrained_model", "compliant_model",
-           "stationary_model", "RubSolverOptions", "RubMode", "RubModesResult",
-           "eq52_closed_form", "frictionless_closed_form", "refined_force_balance",
-           "solve_rub_modes"]
+__all__ = ["eq52_residual", "eq52_radius", "RotatingModel", "constrained_model",
+           "compliant_model", "stationary_model", "RubSolverOptions", "RubMode",
+           "RubModesResult", "VARIANTS", "eq52_closed_form", "frictionless_closed_form",
+           "refined_force_balance", "solve_rub_modes"]
 
 
 def _cross(omega, p):
@@ -74,15 +84,43 @@ def _cross(omega, p):
     return omega * ca.vertcat(-p[1], p[0])
 
 
-def eq52_residual(problem: ContactProblem, f_c, phi, *, radius=None):
+#: rub-mode formulations of :func:`solve_rub_modes`
+VARIANTS: tuple[str, ...] = ("paper-eq52", "paper-eq52-rigid", "refined")
+#: closure of eq 52's rub radius per eq-52 variant
+_CLOSURE = {"paper-eq52": "mount", "paper-eq52-rigid": "rigid"}
+
+
+def eq52_radius(problem: ContactProblem, f_c, *, closure: Literal["mount", "rigid"] = "mount"):
+    """Rub radius ``eps_rb`` closing eq 52 (m); ``f_c`` a float or CasADi expression.
+
+    ``"mount"``: the passive TDB deflects on its mount, ``eps_rb = c_rb + f_c / k_b``
+    (eq 51, the TDB orbit ``eps_rb - c_rb`` of eq 53); ``"rigid"``: ``eps_rb = c_rb``.
+
+    Example
+    -------
+    >>> from rotorcosim.optimization.problem import table1_problem
+    >>> p = table1_problem()
+    >>> round(eq52_radius(p, 1000.0) - p.c_rb, 9) == round(1000.0 / p.k_b, 9)
+    True
+    """
+    if closure == "mount":
+        return problem.c_rb + f_c / problem.k_b
+    if closure == "rigid":
+        return problem.c_rb
+    raise ComponentError(f"eq52_radius: closure: expected 'mount' or 'rigid', found {closure!r}")
+
+
+def eq52_residual(problem: ContactProblem, f_c, phi, *, radius=None,
+                  closure: Literal["mount", "rigid"] = "mount"):
     """Paper eq 52 divided by ``e Omega^2``: real and imaginary parts (dimensionless).
 
     ``(omega_n^2 - Omega^2 + 2 i xi omega_n Omega) eps e^{-i phi} - e Omega^2
-    + (f_c / m)(1 + i mu) e^{-i phi} = 0`` with ``eps = c_rb`` unless ``radius``
-    is given. ``f_c`` and ``phi`` may be CasADi expressions or floats.
+    + (f_c / m)(1 + i mu) e^{-i phi} = 0`` with ``eps`` from :func:`eq52_radius`
+    (``closure``) unless ``radius`` is given. ``f_c`` and ``phi`` may be CasADi
+    expressions or floats.
     """
     p = problem
-    eps = p.c_rb if radius is None else radius
+    eps = eq52_radius(p, f_c, closure=closure) if radius is None else radius
     a = p.omega_n**2 - p.speed**2
     b = 2.0 * p.xi * p.omega_n * p.speed
     cph, sph = ca.cos(phi), -ca.sin(phi)  # e^{-i phi}
@@ -186,14 +224,14 @@ def constrained_model(problem: ContactProblem, *, ring: bool,
     v_rel = vels[0] - (vels[1] if ring else 0)
     fric = "paper" if friction_velocity_scale is None else "tanh"
     _n, N = _contact_direction(p, rel, v_rel, friction=fric, v_eps=friction_velocity_scale)
-    F_r = ca.vertcat(p.m_r * p.e * W * W, 0.0) - p.k_amb * p_r - p.c_amb * vels[0]
+    F_r = ca.vertcat(*p.unbalance(0.0)) + p.amb_force(p_r, vels[0])
     A = ca.SX.zeros(2 * len(bodies), n_q + 1)
     rhs = ca.SX.zeros(2 * len(bodies), 1)
     A[0:2, 0:n_q] = p.m_r * rows_a[0]
     A[0:2, n_q] = N
     rhs[0:2] = F_r - p.m_r * rows_b[0]
     if ring:
-        F_b = -p.k_b * p_b - p.c_b * vels[1]
+        F_b = mount_force(p.k_b, p.c_b, p_b, vels[1])
         A[2:4, 0:n_q] = p.m_b * rows_a[1]
         A[2:4, n_q] = -N
         rhs[2:4] = F_b - p.m_b * rows_b[1]
@@ -225,8 +263,8 @@ def compliant_model(problem: ContactProblem, contact: TDBContact) -> RotatingMod
     d, dv = p_r - p_b, v_r - v_b
     cf = contact.force(p, d, dv)
     F_c = ca.vertcat(cf.fx, cf.fy)
-    F_r = ca.vertcat(p.m_r * p.e * W * W, 0.0) - p.k_amb * p_r - p.c_amb * v_r + F_c
-    F_b = -p.k_b * p_b - p.c_b * v_b - F_c
+    F_r = ca.vertcat(*p.unbalance(0.0)) + p.amb_force(p_r, v_r) + F_c
+    F_b = mount_force(p.k_b, p.c_b, p_b, v_b) - F_c
     acc = []
     for F, m, pos, vel in ((F_r, p.m_r, p_r, qd[0:2]), (F_b, p.m_b, p_b, qd[2:4])):
         acc.append(F / m - 2.0 * _cross(W, vel) + W * W * pos)
@@ -237,181 +275,19 @@ def compliant_model(problem: ContactProblem, contact: TDBContact) -> RotatingMod
     return RotatingModel(ode, out, 4, ("u_r", "v_r", "u_b", "v_b"))
 
 
-def stationary_model(problem: ContactProblem, contact: TDBContact, amb: AMBLaw, *,
-                     gravity: float = 0.0, amb_blend: float = 1.0,
-                     linear_bias_gain: float = 1.0):
-    """Stationary-frame rotor/ring/contact equations ``X' = f(t, X, bias)``.
-
-    ``X = (x_r, y_r, x_b, y_b, vx_r, vy_r, vx_b, vy_b)``. The AMB force is
-    ``(1 - amb_blend) f_linear + amb_blend f_amb`` (a homotopy from the linear
-    isotropic law; the linear part takes ``linear_bias_gain * bias``). Gravity
-    ``gravity`` (m/s^2) acts along -y on rotor and ring.
-
-    Returns
-    -------
-    (rhs, outputs):
-        CasADi Functions ``(t, X, bias) -> X'`` and
-        ``(t, X, bias) -> [f_n, penetration, fx_amb, fy_amb]``.
-    """
-    p = problem
-    W = p.speed
-    t = ca.SX.sym("t")
-    X = ca.SX.sym("X", 8)
-    bias = ca.SX.sym("bias", 2)
-    p_r, p_b, v_r, v_b = X[0:2], X[2:4], X[4:6], X[6:8]
-    d, dv = p_r - p_b, v_r - v_b
-    cf = contact.force(p, d, dv)
-    F_c = ca.vertcat(cf.fx, cf.fy)
-    f_lin = -p.k_amb * p_r - p.c_amb * v_r + linear_bias_gain * bias
-    f_amb = amb.function(p_r, v_r, bias)
-    F_amb = (1.0 - amb_blend) * f_lin + amb_blend * f_amb
-    unb = p.m_r * p.e * W * W * ca.vertcat(ca.cos(W * t), ca.sin(W * t))
-    down = ca.vertcat(0.0, -gravity)
-    a_r = (unb + F_amb + F_c) / p.m_r + down
-    a_b = (-p.k_b * p_b - p.c_b * v_b - F_c) / p.m_b + down
-    rhs = ca.Function("rub_stationary_rhs", [t, X, bias], [ca.vertcat(v_r, v_b, a_r, a_b)])
-    out = ca.Function("rub_stationary_out", [t, X, bias],
-                      [ca.vertcat(cf.f_normal, cf.penetration, F_amb)])
-    return rhs, out
-
-
-# =============================================================================
-# Results and options
-# =============================================================================
-Variant = Literal["paper-eq52", "refined"]
-
-
-@dataclass(frozen=True)
-class RubSolverOptions:
-    """Numerics of :func:`solve_rub_modes` (the formulation is the problem and the variant).
-
-    Attributes
-    ----------
-    phase_starts, force_starts:
-        Multiple starts: ``phase_starts`` phases evenly over a revolution times
-        ``force_starts`` contact forces from 0.25 to 8 unbalance forces.
-    tol:
-        Newton tolerance on the scaled residual (accelerations divided by
-        ``e Omega^2``, eq 52 divided by ``e Omega^2``).
-    accept:
-        Largest scaled residual of an accepted root. The stiff Hertzian contact
-        makes the Newton matrix ill-conditioned (a floor near 1e-10 for
-        ``K = 1e11``, 1e-8 for ``K = 1e12`` N/m^1.5); 1e-7 is a force imbalance
-        of 1e-7 unbalance forces (5e-5 N for Table 1).
-    max_iter:
-        Newton iteration cap per start.
-    harmonics:
-        Harmonic-balance degree for the periodic (anisotropic AMB / gravity) case.
-    continuation_steps:
-        Initial number of homotopy steps from the linear isotropic AMB (and no
-        gravity) to the given law; a failed step is halved (down to 1/256).
-    orbit_samples:
-        Points per revolution of the orbit samples returned for plotting.
-    """
-
-    phase_starts: int = 24
-    force_starts: int = 4
-    tol: float = 1e-12
-    accept: float = 1e-7
-    max_iter: int = 60
-    harmonics: int = 12
-    continuation_steps: int = 4
-    orbit_samples: int = 181
-
-
-@dataclass(frozen=True)
-class RubMode:
-    """One synchronous rub solution.
-
-    Attributes
-    ----------
-    name:
-        ``"C1"``, ``"C2"``... in order of increasing phase lag.
-    variant:
-        ``"paper-eq52"`` or ``"refined"``.
-    contact_force_N:
-        Normal contact force (its mean over a revolution for a periodic rub).
-    phase_lag_deg:
-        Lag ``phi`` of the rotor position behind the unbalance, degrees in [0, 360).
-    whirl_radius_m:
-        Rotor orbit radius ``eps_rb`` (m).
-    trapped:
-        Sustainable: linearly stable and in contact (positive force / penetration).
-    eigenvalues:
-        Rotating-frame eigenvalues (1/s); empty for the periodic (HB) case.
-    multipliers:
-        Floquet multipliers over one revolution (``exp(lambda T)`` for an equilibrium).
-    orbit_uv:
-        Rotor centre in the rotating frame, shape ``(n, 2)`` (m); one point for a circular rub.
-    ring_uv:
-        TDB ring centre in the rotating frame, shape ``(n, 2)`` (m), or ``None``.
-    penetration_m:
-        Mean contact penetration (m); 0 for a rigid contact.
-    force_4x_amplitude_N:
-        Amplitude of the 4 Omega harmonic of the contact force (periodic case), else 0.
-    residual:
-        Scaled residual of the solution.
-    amb_bias:
-        Steady AMB bias (integral action) of the periodic case, else zeros.
-    """
-
-    name: str
-    variant: Variant
-    contact_force_N: float
-    phase_lag_deg: float
-    whirl_radius_m: float
-    trapped: bool
-    eigenvalues: np.ndarray
-    multipliers: np.ndarray
-    orbit_uv: np.ndarray
-    ring_uv: np.ndarray | None = None
-    penetration_m: float = 0.0
-    force_4x_amplitude_N: float = 0.0
-    residual: float = 0.0
-    amb_bias: np.ndarray = field(default_factory=lambda: np.zeros(2))
-
-    @property
-    def phase_lag_rad(self) -> float:
-        return math.radians(self.phase_lag_deg)
-
-    @property
-    def contact_point_uv(self) -> np.ndarray:
-        """Mean rotor position in the rotating frame (m)."""
-        return np.mean(self.orbit_uv, axis=0)
-
-
-@dataclass(frozen=True)
-class RubModesResult:
-    """All synchronous rub solutions of one problem and formulation."""
-
-    problem: ContactProblem
-    variant: Variant
-    modes: tuple[RubMode, ...]
-    description: str = ""
-
-    def mode(self, name: str) -> RubMode:
-        """The mode called ``name`` (``"C1"``...), with a clear error if absent."""
-        for m in self.modes:
-            if m.name == name:
-                return m
-        raise ComponentError(f"rub modes ({self.variant}): no mode {name!r}; found "
-                             f"{[m.name for m in self.modes]}")
-
-    @property
-    def trapped(self) -> tuple[RubMode, ...]:
-        return tuple(m for m in self.modes if m.trapped)
-
-
 # =============================================================================
 # Closed form of eq 52 (independent of the CasADi solver)
 # =============================================================================
-def eq52_closed_form(problem: ContactProblem, *, radius: float | None = None
+def eq52_closed_form(problem: ContactProblem, *, radius: float | None = None,
+                     closure: Literal["mount", "rigid"] = "mount"
                      ) -> list[tuple[float, float]]:
     """All ``(f_c, phi)`` of eq 52 with ``f_c >= 0`` by eliminating the phase (numpy).
 
-    Taking the modulus of eq 52, ``|D eps + (f_c / m)(1 + i mu)| = e Omega^2``
-    with ``D = omega_n^2 - Omega^2 + 2 i xi omega_n Omega``, a quadratic in
-    ``f_c``; then ``phi = arg(D eps + (f_c / m)(1 + i mu))``.
+    With ``eps = c_rb + s g m / k_b`` (``s = 1`` for the mount closure of
+    :func:`eq52_radius`, 0 for a rigid TDB or a given ``radius``) and ``g = f_c / m``
+    the modulus of eq 52 is ``|A + g B| = e Omega^2``, ``A = D eps_0``,
+    ``B = s D m / k_b + 1 + i mu``, ``D = omega_n^2 - Omega^2 + 2 i xi omega_n Omega``:
+    a quadratic in ``g``; then ``phi = arg(A + g B)``.
 
     Returns
     -------
@@ -421,20 +297,26 @@ def eq52_closed_form(problem: ContactProblem, *, radius: float | None = None
     -------
     >>> from rotorcosim.optimization.problem import table1_problem
     >>> [(round(f, 1), round(math.degrees(ph), 2)) for f, ph in eq52_closed_form(table1_problem())]
+    [(1955.1, 38.8), (1120.5, 148.0)]
+    >>> [(round(f, 1), round(math.degrees(ph), 2))
+    ...  for f, ph in eq52_closed_form(table1_problem(), closure="rigid")]
     [(1871.7, 36.3), (1059.0, 149.43)]
     """
     p = problem
-    eps = p.c_rb if radius is None else float(radius)
-    De = p.dynamic_stiffness * eps
+    D = p.dynamic_stiffness
+    mount = radius is None and closure == "mount"
+    if radius is None and closure not in ("mount", "rigid"):
+        eq52_radius(p, 0.0, closure=closure)  # raises the error
+    A = D * (p.c_rb if radius is None else float(radius))
+    B = (D * p.m_r / p.k_b if mount else 0.0) + (1.0 + 1j * p.mu)
     u = p.e * p.speed**2
-    # (1 + mu^2) g^2 + 2 g (Re De + mu Im De) + |De|^2 - u^2 = 0,  g = f_c / m
-    roots = np.roots([1.0 + p.mu**2, 2.0 * (De.real + p.mu * De.imag), abs(De)**2 - u * u])
+    roots = np.roots([abs(B)**2, 2.0 * (A * B.conjugate()).real, abs(A)**2 - u * u])
     out = []
     for g in roots:
         if abs(g.imag) > 1e-9 * max(1.0, abs(g.real)) or g.real < 0.0:
             continue
         g = float(g.real)
-        phi = float(np.angle(De + g * (1.0 + 1j * p.mu))) % (2.0 * math.pi)
+        phi = float(np.angle(A + g * B)) % (2.0 * math.pi)
         out.append((g * p.m_r, phi))
     return sorted(out, key=lambda fp: fp[1])
 
@@ -482,7 +364,7 @@ def refined_force_balance(problem: ContactProblem, contact: TDBContact | Literal
     from scipy.optimize import brentq
 
     p = problem
-    Za = complex(p.k_amb - p.m_r * p.speed**2, p.c_amb * p.speed)
+    Za = -p.amb_force(1.0, 1j * p.speed) - p.m_r * p.speed**2
     Hb = p.ring_dynamic_compliance
     u = p.unbalance_force
 
@@ -530,10 +412,6 @@ def _newton(fun: ca.Function, starts, *, tol: float, max_iter: int, accept: floa
     return out
 
 
-def _phase(phi: float) -> float:
-    return float(phi) % (2.0 * math.pi)
-
-
 def _unique(items, key, tol):
     out = []
     for it in items:
@@ -550,26 +428,48 @@ def _stability(model: RotatingModel, q: np.ndarray, period: float):
     return lam, np.exp(lam * period)
 
 
-def _solve_paper(p: ContactProblem, opt: RubSolverOptions) -> list[RubMode]:
+def _solve_paper(p: ContactProblem, opt: RubSolverOptions, variant: str) -> list[RubMode]:
+    closure = _CLOSURE[variant]
     z = ca.SX.sym("z", 2)  # (f_c / (m e Omega^2), phi)
-    fun = ca.Function("eq52", [z], [eq52_residual(p, z[0] * p.unbalance_force, z[1])])
+    fun = ca.Function("eq52", [z], [eq52_residual(p, z[0] * p.unbalance_force, z[1],
+                                                  closure=closure)])
     starts = [(a, ph) for ph in np.linspace(0, 2 * np.pi, opt.phase_starts, endpoint=False)
               for a in np.geomspace(0.25, 8.0, opt.force_starts)]
-    roots = [(np.array([z_[0], _phase(z_[1])]), r) for z_, r in
+    roots = [(np.array([z_[0], wrap_phase(z_[1])]), r) for z_, r in
              _newton(fun, starts, tol=opt.tol, max_iter=opt.max_iter, accept=opt.accept)
              if z_[0] > 0.0]
     roots = _unique(roots, key=lambda it: (it[0][0], it[0][1]), tol=1e-7)
-    model = constrained_model(p, ring=False)
+    model = constrained_model(p, ring=closure == "mount")
     modes = []
     for z_, r in roots:
         f_c = float(z_[0] * p.unbalance_force)
-        lam, mult = _stability(model, np.array([z_[1]]), p.period)
-        lam_out = float(np.asarray(model.outputs(ca.DM([z_[1], 0.0])))[0, 0])
+        q = np.array([z_[1]]) if closure == "rigid" else _mount_equilibrium(p, model, f_c, z_[1])
+        lam, mult = _stability(model, q, p.period)
+        lam_out = float(np.asarray(model.outputs(ca.DM(np.concatenate([q, 0 * q]))))[0, 0])
         trapped = bool(np.all(lam.real < 0.0) and f_c > 0.0 and lam_out > 0.0)
-        w = p.c_rb * np.exp(-1j * z_[1])
-        modes.append(RubMode("", "paper-eq52", f_c, math.degrees(z_[1]), p.c_rb, trapped, lam,
-                             mult, np.array([[w.real, w.imag]]), None, 0.0, 0.0, r))
+        eps = float(eq52_radius(p, f_c, closure=closure))
+        w = eps * np.exp(-1j * z_[1])
+        ring = None if closure == "rigid" else np.array([[q[0], q[1]]])
+        modes.append(RubMode("", variant, f_c, math.degrees(z_[1]), eps, trapped, lam,
+                             mult, np.array([[w.real, w.imag]]), ring, 0.0, 0.0, r))
     return modes
+
+
+def _mount_equilibrium(p: ContactProblem, model: RotatingModel, f_c: float, phi: float):
+    """Equilibrium ``(u_b, v_b, phi)`` of the constrained ring model nearest to an eq-52 root."""
+    n = np.exp(-1j * phi)
+    wb = f_c * (1.0 + 1j * p.mu) * n / p.k_b
+    res = model.equilibrium_residual()
+    q = ca.SX.sym("q", 3)
+    scale = p.unbalance_force / p.m_r
+    fun = ca.Function("eq52_ring", [q], [res(q) / ca.DM([scale, scale, scale / p.c_rb])])
+    found = _newton(fun, [np.array([wb.real, wb.imag, phi])], tol=1e-12, max_iter=60,
+                    accept=1e-7)
+    if not found:
+        raise ComponentError(f"solve_rub_modes (paper-eq52): the constrained ring model has no "
+                             f"equilibrium near the eq-52 rub f_c = {f_c:.1f} N, "
+                             f"phi = {math.degrees(phi):.2f} deg")
+    return found[0][0]
 
 
 def _refined_starts(p, contact, opt):
@@ -620,7 +520,7 @@ def _solve_refined_equilibria(p, contact, opt) -> list[RubMode]:
         if f_n <= 0.0 or (contact != "rigid" and pen <= 0.0):
             continue
         lam, mult = _stability(model, z_, p.period)
-        phi = _phase(-np.angle(wr))
+        phi = wrap_phase(-np.angle(wr))
         modes.append(RubMode("", "refined", float(f_n), math.degrees(phi), float(abs(wr)),
                              bool(np.all(lam.real < 0.0)), lam, mult,
                              np.array([[wr.real, wr.imag]]), np.array([[wb.real, wb.imag]]),
@@ -634,83 +534,6 @@ def _friction_scale_for_rigid(p: ContactProblem) -> float:
     from .problem import _section
 
     return _section("tdb").value("friction_velocity_scale", unit="m/s")
-
-
-def _periodic_rub(p, contact, amb: AMBLaw, mode0: RubMode, *, gravity: bool,
-                  amb_integral: bool, opt: RubSolverOptions) -> RubMode:
-    """Continue an isotropic circular rub to the periodic rub with ``amb`` / gravity."""
-    from .harmonic_balance import HarmonicBalance, PeriodicSystem, floquet_multipliers, \
-        solve_periodic
-
-    hb = HarmonicBalance(harmonics=opt.harmonics, tol=opt.tol, max_iter=opt.max_iter)
-    N = hb.nodes
-    T = p.period
-    times = np.arange(N) * T / N
-    rot = np.exp(1j * p.speed * times)
-    wr = complex(*mode0.orbit_uv[0])
-    wb = complex(*mode0.ring_uv[0])
-    zr, zb = wr * rot, wb * rot
-    vr, vb = 1j * p.speed * zr, 1j * p.speed * zb
-    X = np.vstack([zr.real, zr.imag, zb.real, zb.imag, vr.real, vr.imag, vb.real, vb.imag])
-    scale = np.array([p.c_rb] * 4 + [p.c_rb * p.speed] * 4)
-    # gain of the law's bias input at the centre (N per bias unit), for the linear blend
-    b = ca.SX.sym("b", 2)
-    gain = float(np.asarray(ca.Function("g", [b], [ca.jacobian(
-        amb.function(ca.DM.zeros(2), ca.DM.zeros(2), b), b)])(ca.DM.zeros(2)))[0, 0])
-    if amb_integral:
-        Xs = ca.MX.sym("X", 8, N)
-        th = ca.MX.sym("th", 2)
-        cond = ca.Function("mean_position", [Xs, th],
-                           [ca.vertcat(ca.sum2(Xs[0, :]), ca.sum2(Xs[1, :])) / (N * p.c_rb)])
-    theta = np.zeros(2)
-
-    def system_at(s):
-        rhs, out = stationary_model(p, contact, amb, gravity=s * p.g if gravity else 0.0,
-                                    amb_blend=s if not amb.isotropic_linear else 1.0,
-                                    linear_bias_gain=gain)
-        t_, x_ = ca.SX.sym("t"), ca.SX.sym("x", 8)
-        if amb_integral:
-            th_ = ca.SX.sym("th", 2)
-            return PeriodicSystem(ca.Function("rhs", [t_, x_, th_], [rhs(t_, x_, th_)]), T,
-                                  cond), out
-        th_ = ca.SX.sym("th", 0)
-        return PeriodicSystem(ca.Function("rhs", [t_, x_, th_], [rhs(t_, x_, ca.DM.zeros(2))]),
-                              T), out
-
-    # continuation in s (AMB law blend and gravity) with step halving on failure
-    s_done, ds = 0.0, 1.0 / max(1, int(opt.continuation_steps))
-    sol = None
-    while s_done < 1.0:
-        s_try = min(1.0, s_done + ds)
-        system, out = system_at(s_try)
-        try:
-            sol = solve_periodic(system, X, hb, theta_guess=theta if amb_integral else None,
-                                 state_scale=scale)
-        except ComponentError:
-            ds *= 0.5
-            if ds < 1.0 / 256:
-                raise
-            continue
-        X, theta = sol.x, (sol.theta if amb_integral else np.zeros(2))
-        s_done = s_try
-    assert sol is not None
-    outs = np.asarray(out.map(N)(ca.DM(times).T, ca.DM(X), ca.repmat(ca.DM(theta), 1, N)))
-    f_n, pen = outs[0], outs[1]
-    z = X[0] + 1j * X[1]
-    c1 = np.fft.fft(z)[1] / N  # rotor e^{+i Omega t} harmonic
-    fl = floquet_multipliers(system, sol)
-    t_dense = np.linspace(0.0, T, opt.orbit_samples)
-    Xd = sol.at(t_dense)
-    back = np.exp(-1j * p.speed * t_dense)
-    w_r = (Xd[0] + 1j * Xd[1]) * back
-    w_b = (Xd[2] + 1j * Xd[3]) * back
-    fn_h = np.fft.fft(f_n) / N
-    in_contact = bool(np.min(pen) > 0.0 and np.min(f_n) > 0.0)
-    return RubMode("", "refined", float(np.mean(f_n)), math.degrees(_phase(-np.angle(c1))),
-                   float(abs(c1)), bool(fl.stable and in_contact), np.array([]), fl.multipliers,
-                   np.column_stack([w_r.real, w_r.imag]), np.column_stack([w_b.real, w_b.imag]),
-                   float(np.mean(pen)), float(2.0 * abs(fn_h[4])) if N > 8 else 0.0,
-                   max(sol.residual, fl.periodicity_error), np.asarray(theta, float))
 
 
 def _named(modes: list[RubMode]) -> tuple[RubMode, ...]:
@@ -762,15 +585,17 @@ def solve_rub_modes(problem: ContactProblem, *, variant: Variant = "paper-eq52",
     (['C1', 'C2'], True)
     """
     p = problem
-    if variant not in ("paper-eq52", "refined"):
-        raise ComponentError(f"solve_rub_modes: variant: expected 'paper-eq52' or 'refined', "
+    if variant not in VARIANTS:
+        raise ComponentError(f"solve_rub_modes: variant: expected one of {list(VARIANTS)}, "
                              f"found {variant!r}")
-    if variant == "paper-eq52":
+    if variant in _CLOSURE:
         if contact is not None or amb is not None or gravity:
-            raise ComponentError("solve_rub_modes: variant 'paper-eq52' is eq 52 as written; "
-                                 "contact, amb and gravity need variant='refined'")
-        modes = _named(_solve_paper(p, options))
-        return RubModesResult(p, variant, modes, "eq 52: linear isotropic AMB, rigid TDB")
+            raise ComponentError(f"solve_rub_modes: variant {variant!r} is eq 52 as written; "
+                                 f"contact, amb and gravity need variant='refined'")
+        modes = _named(_solve_paper(p, options, variant))
+        tdb = "TDB on its mount (eps_rb = c_rb + f_c/k_b)" if _CLOSURE[variant] == "mount" \
+            else "rigid TDB (eps_rb = c_rb)"
+        return RubModesResult(p, variant, modes, f"eq 52: linear isotropic AMB, {tdb}")
     if contact is None:
         from .problem import table1_contact
 
@@ -794,7 +619,7 @@ def solve_rub_modes(problem: ContactProblem, *, variant: Variant = "paper-eq52",
     modes = []
     for m in base:
         try:
-            modes.append(_periodic_rub(p, contact, law, m, gravity=gravity,
+            modes.append(periodic_rub(p, contact, law, m, gravity=gravity,
                                        amb_integral=amb_integral, opt=options))
         except ComponentError:
             continue  # the branch does not continue to the new law (reported by its absence)

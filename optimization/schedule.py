@@ -60,6 +60,8 @@ from typing import Any, Literal
 import casadi as ca
 import numpy as np
 
+from ..models.bearings.hydraulic import servo_acceleration
+from ..models.bearings.tdb import mount_force
 from ..models.component import ComponentError
 
 from .actuation import (Actuation, ActuationProblem, _c, _cmul, _cx, _s_start, assess_actuation,
@@ -125,7 +127,7 @@ def reduced_model(ap: ActuationProblem, *, fit_radius: float = 6.5e-4,
 
     Example
     -------
-    >>> from rotorcosim.optimization.actuation import fig9_actuation_problem
+    >>> from rotorcosim.optimization.verify import fig9_actuation_problem
     >>> m = reduced_model(fig9_actuation_problem())
     >>> m.ode.size1_in(0), m.amb_fit_error < 5e-3
     (13, True)
@@ -156,7 +158,7 @@ def reduced_model(ap: ActuationProblem, *, fit_radius: float = 6.5e-4,
         Zim = Zim + z.imag * rho**j
     F_amb = -ca.vertcat(Zre * wr[0] - Zim * wr[1], Zre * wr[1] + Zim * wr[0]) \
         + _cmul(1j * ap.amb.stiffness_slope, dr) + _cmul(ap.amb.counter_force_gain, u[2:4])
-    F_mount = -p.k_b * (wb - wc) - p.c_b * (vb - vc)
+    F_mount = mount_force(p.k_b, p.c_b, wb - wc, vb - vc)
     U = _c(ap.unbalance)
 
     def acc(F, m, w, dw):  # w'' from m (w'' + 2 i Omega w' - Omega^2 w) = F
@@ -164,7 +166,7 @@ def reduced_model(ap: ActuationProblem, *, fit_radius: float = 6.5e-4,
 
     a_r = acc(U + F_amb + Fc, p.m_r, wr, dr)
     a_b = acc(F_mount - Fc, p.m_b, wb, db)
-    a_c = -2.0 * jw(dc) + W * W * wc + wh * wh * (u[0:2] - wc) - 2.0 * zh * wh * vc
+    a_c = -2.0 * jw(dc) + W * W * wc + servo_acceleration(u[0:2], wc, vc, corner=wh, damping=zh)
     ode = ca.Function("rub_reduced_ode", [X, u],
                       [ca.vertcat(dr, db, dc, a_r, a_b, a_c, cf.f_normal)], ["X", "u"], ["Xdot"])
     out = ca.Function("rub_reduced_out", [X], [ca.vertcat(cf.f_normal, cf.gap)], ["X"], ["y"])
@@ -179,7 +181,7 @@ def trapped_state(model: ReducedModel) -> np.ndarray:
 
     Example
     -------
-    >>> from rotorcosim.optimization.actuation import fig9_actuation_problem
+    >>> from rotorcosim.optimization.verify import fig9_actuation_problem
     >>> m = reduced_model(fig9_actuation_problem())
     >>> x = trapped_state(m)
     >>> 1700 < float(m.outputs(x)[0]) < 2000
@@ -337,7 +339,7 @@ def simulate_schedule(model: ReducedModel, schedule: Schedule | Actuation, *, ho
 
     Example
     -------
-    >>> from rotorcosim.optimization.actuation import fig9_actuation_problem
+    >>> from rotorcosim.optimization.verify import fig9_actuation_problem
     >>> m = reduced_model(fig9_actuation_problem())
     >>> t, f, gap = simulate_schedule(m, Actuation(1e-4, 3.67), horizon=0.03)
     >>> bool(f[0] > 1000 and f[-1] == 0.0)
@@ -507,7 +509,7 @@ def optimize_schedule(ap: ActuationProblem, *, decision_time: float = 0.15,
 
     Example
     -------
-    >>> from rotorcosim.optimization.actuation import fig9_actuation_problem
+    >>> from rotorcosim.optimization.verify import fig9_actuation_problem
     >>> opt = ScheduleOptions(horizon=0.01, intervals=10, segments=2, substeps=50)
     >>> r = optimize_schedule(fig9_actuation_problem(), options=opt)  # doctest: +SKIP
     >>> r.contact_impulse_Ns < r.passive_impulse_Ns                     # doctest: +SKIP

@@ -38,9 +38,11 @@ from ..models.component import ComponentError
 from .actuation import (Actuation, ActuationLimits, ActuationProblem, AMBModel, Variant,
                         actuation_problem, assess_actuation)
 
+import functools
+
 __all__ = ["ACTUATION_VARIABLES", "problem_from_scenario", "actuation_events",
            "scenario_with_events", "actuation_scenario", "write_scenario", "recovery_metrics",
-           "Verification", "verify_events", "verify_actuation", "SweepComparison",
+           "Verification", "verify_events", "verify_actuation", "fig9_actuation_problem", "SweepComparison",
            "compare_sweep", "read_comparison_csv"]
 
 #: scenario variables (relative to the component names) an actuation sets
@@ -132,6 +134,18 @@ def problem_from_scenario(scenario: ScenarioLike = "fig9", *, variant: Variant =
                              pole_model=amb_opts.get("pole_model", "coupled"),
                              amb_parameters=amb_par, tdb_parameters=t, contact=contact,
                              limits=lim, unbalance_phase=r["unbalance_phase"])
+
+
+@functools.lru_cache(maxsize=4)
+def fig9_actuation_problem(amb_model: AMBModel = "describing-function") -> ActuationProblem:
+    """The actuation problem of the builtin Fig. 9 scenario (cached).
+
+    Example
+    -------
+    >>> fig9_actuation_problem().amb.model
+    'describing-function'
+    """
+    return problem_from_scenario("fig9", amb_model=amb_model)
 
 
 # -----------------------------------------------------------------------------

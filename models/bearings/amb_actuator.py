@@ -33,6 +33,7 @@ from ..component import Component, ComponentBuilder
 from ..table1 import Table1Section
 from .amb_magnetics import (AMBLinearization, AMBMagnetics, PoleModel, _check_model, amb_force,
                             amb_linearization, pair_currents)
+from .linear import first_order_lag_rate
 from .smooth import smooth_clamp
 
 __all__ = ["amb_actuator", "actuator_linearization"]
@@ -106,7 +107,7 @@ def amb_actuator(name: str = "amb_actuator", *, pole_model: PoleModel = "coupled
     width = 1e-4 * i_max
     demand = pair_currents(i0, ix_ref, iy_ref)
     for s, d in zip(states, demand):
-        b.der(s, w_a * (smooth_clamp(d, 0.0, i_max, width=width) - i0 - s))
+        b.der(s, first_order_lag_rate(w_a, smooth_clamp(d, 0.0, i_max, width=width) - i0, s))
     coil = [i0 + s for s in states]
     mag = AMBMagnetics(gap=gap, pole_area=area, turns=turns, pole_half_angle=alpha,
                        saturation_flux_density=b_sat, saturation_sharpness=n_sat,

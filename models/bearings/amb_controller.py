@@ -51,6 +51,7 @@ Example
 
 from __future__ import annotations
 
+import cmath
 import math
 from dataclasses import dataclass
 from typing import Mapping
@@ -59,9 +60,11 @@ import casadi as ca
 
 from ..component import Component, ComponentBuilder, ComponentError
 from ..table1 import Table1Section
+from .linear import first_order_lag_rate, first_order_lag_response
 from .smooth import smooth_vector_clamp
 
-__all__ = ["PIDGains", "pid_gains", "pid_gain_expressions", "amb_controller"]
+__all__ = ["PIDGains", "pid_gains", "pid_gain_expressions", "active_gain", "controller_gains",
+           "sample_hold_response", "controller_frequency_response", "amb_controller"]
 
 
 class _Cx:
@@ -109,6 +112,15 @@ class _Cx:
         return _Cx(m * ca.cos(self.im), m * ca.sin(self.im))
 
 
+def _pid_terms(z, T):
+    """Integral (per unit ``ki``) and derivative operators of the discrete PID at ``z``.
+
+    The update of :func:`amb_controller` (``I_k+1 = I_k + ki T e_k``, derivative
+    ``(e_k - e_k-1) / T``) in the z-domain: ``T / (z - 1)`` and ``(1 - 1/z) / T``.
+    """
+    return T / (z - 1.0), (1.0 - 1.0 / z) / T
+
+
 def pid_gain_expressions(omega_n, zeta, current_gain, negative_stiffness, mass, *,
                          sample_period, sensor_bandwidth, amplifier_bandwidth,
                          integral_frequency):
@@ -137,8 +149,8 @@ def pid_gain_expressions(omega_n, zeta, current_gain, negative_stiffness, mass, 
         T = sample_period
         z0 = (s0 * T).exp()
         inv_h = inv_h * (s0 * T) / (1.0 - 1.0 / z0)  # 1 / ZOH(s0)
-        integral = ki * T / (z0 - 1.0)
-        dterm = (1.0 - 1.0 / z0) / T
+        i_per_ki, dterm = _pid_terms(z0, T)
+        integral = ki * i_per_ki
     c_req = (negative_stiffness - mass * s0 * s0) * inv_h / current_gain
     rest = c_req - integral
     kd = rest.im / dterm.im
@@ -232,6 +244,75 @@ def pid_gains(omega_n: float, zeta: float, current_gain: float, negative_stiffne
                     weight_current=mass * 9.81 / current_gain)
 
 
+def active_gain(override, derived):
+    """The gain the controller runs with: ``override`` where it is >= 0, else ``derived``.
+
+    Floats or CasADi expressions (the component calls it on its parameter symbols).
+
+    Example
+    -------
+    >>> active_gain(-1.0, 5.0), active_gain(2.0, 5.0)
+    (5.0, 2.0)
+    """
+    if isinstance(override, (int, float)) and isinstance(derived, (int, float)):
+        return float(override) if override >= 0 else float(derived)
+    return ca.if_else(override >= 0, override, derived)
+
+
+def _derived_gains(v: Mapping[str, float]):
+    return pid_gain_expressions(v["omega_n"], v["zeta"], v["plant_current_gain"],
+                                v["plant_negative_stiffness"], v["plant_mass"],
+                                sample_period=v["sample_period"],
+                                sensor_bandwidth=v["sensor_bandwidth"],
+                                amplifier_bandwidth=v["plant_amplifier_bandwidth"],
+                                integral_frequency=v["integral_frequency"])
+
+
+def controller_gains(values: Mapping[str, float]) -> tuple[float, float, float]:
+    """Active ``(kp, ki, kd)`` of a controller with parameter ``values`` (component names).
+
+    Example
+    -------
+    >>> c = amb_controller()
+    >>> v = {q.name: q.value for q in c.parameters}
+    >>> kp, ki, kd = controller_gains({**v, "kp_override": 1.0e4})
+    >>> kp
+    10000.0
+    """
+    derived = _derived_gains(values)
+    return tuple(float(active_gain(float(values[f"{n}_override"]), float(d)))
+                 for n, d in zip(("kp", "ki", "kd"), derived))
+
+
+def sample_hold_response(sample_period: float, omega: float) -> complex:
+    """First-harmonic gain of the zero-order hold, ``(1 - exp(-i omega Ts)) / (i omega Ts)``."""
+    s = 1j * omega * sample_period
+    return (1.0 - cmath.exp(-s)) / s if s != 0 else 1.0 + 0j
+
+
+def controller_frequency_response(values: Mapping[str, float], omega: float) -> complex:
+    """Current demand per metre of displacement, ``-i_ref / x``, at ``omega`` (A/m).
+
+    The sensor lag and the sampled PID ``C(z) = kp + ki Ts / (z - 1) + kd (1 - 1/z) / Ts``
+    at ``z = exp(i omega Ts)`` with the active gains (:func:`controller_gains`); the
+    hold (:func:`sample_hold_response`) is not included. ``values``: the
+    component's parameter values.
+
+    Example
+    -------
+    >>> c = amb_controller()
+    >>> G = controller_frequency_response({q.name: q.value for q in c.parameters}, 1000.0)
+    >>> G.real > 0 and G.imag > 0
+    True
+    """
+    Ts = values["sample_period"]
+    kp, ki, kd = controller_gains(values)
+    z = cmath.exp(1j * omega * Ts)
+    integral, dterm = _pid_terms(z, Ts)
+    C = kp + ki * integral + kd * dterm
+    return C * first_order_lag_response(values["sensor_bandwidth"], omega)
+
+
 def amb_controller(name: str = "amb_controller", *,
                    parameters: Mapping[str, float] | None = None) -> Component:
     """Build the digital PID AMB controller component (both axes).
@@ -312,8 +393,8 @@ def amb_controller(name: str = "amb_controller", *,
 
     xf = b.state("x_sensor", unit="m", description="sensor output, x", nominal=1e-4)
     yf = b.state("y_sensor", unit="m", description="sensor output, y", nominal=1e-4)
-    b.der(xf, w_s * (x_meas - xf))
-    b.der(yf, w_s * (y_meas - yf))
+    b.der(xf, first_order_lag_rate(w_s, x_meas, xf))
+    b.der(yf, first_order_lag_rate(w_s, y_meas, yf))
 
     ix_out = b.discrete_state("ix_hold", unit="A", description="held current demand, x")
     iy_out = b.discrete_state("iy_hold", unit="A", description="held current demand, y")
@@ -327,9 +408,9 @@ def amb_controller(name: str = "amb_controller", *,
     kp_d, ki_d, kd_d = pid_gain_expressions(wn, zeta, k_i, k_s, m, sample_period=Ts,
                                             sensor_bandwidth=w_s, amplifier_bandwidth=w_a,
                                             integral_frequency=w_i)
-    kp = ca.if_else(kp_o >= 0, kp_o, kp_d)
-    ki = ca.if_else(ki_o >= 0, ki_o, ki_d)
-    kd = ca.if_else(kd_o >= 0, kd_o, kd_d)
+    kp = active_gain(kp_o, kp_d)
+    ki = active_gain(ki_o, ki_d)
+    kd = active_gain(kd_o, kd_d)
 
     ex, ey = -xf, -yf
     first = 1.0 - started

@@ -41,7 +41,21 @@ from dataclasses import dataclass
 from ..component import ComponentError
 from .smooth import smooth_clamp
 
-__all__ = ["coupling_frequency_response", "CouplingAxis", "coupling_axis"]
+__all__ = ["servo_acceleration", "coupling_frequency_response", "CouplingAxis", "coupling_axis"]
+
+
+def servo_acceleration(reference, position, velocity, *, corner, damping):
+    """Base acceleration the servo demands, ``omega_h^2 (x_ref - x_c) - 2 zeta_h omega_h v_c``.
+
+    Linear in its arguments (floats, complex phasors, CasADi expressions,
+    rotating-frame 2-vectors alike).
+
+    Example
+    -------
+    >>> servo_acceleration(1.0, 0.0, 0.0, corner=10.0, damping=1.0)
+    100.0
+    """
+    return corner * corner * (reference - position) - 2.0 * damping * corner * velocity
 
 
 def coupling_frequency_response(omega: float, *, corner: float, damping: float) -> complex:
@@ -57,7 +71,9 @@ def coupling_frequency_response(omega: float, *, corner: float, damping: float) 
     if not damping > 0:
         raise ComponentError(f"coupling damping: expected > 0, found {damping}")
     s = 1j * omega
-    return 1.0 / (1.0 + 2.0 * damping * s / corner + (s / corner) ** 2)
+    # s^2 x_c = servo(1, x_c, s x_c): x_c = servo(1, 0, 0) / (s^2 - servo(0, 1, s))
+    num = servo_acceleration(1.0, 0.0, 0.0, corner=corner, damping=damping)
+    return num / (s * s - servo_acceleration(0.0, 1.0, s, corner=corner, damping=damping))
 
 
 @dataclass(frozen=True)
@@ -96,7 +112,7 @@ def coupling_axis(command, position, velocity, mount_force, *, stroke, force_lim
     (0.0001, 5000.0)
     """
     ref = smooth_clamp(command, -stroke, stroke, width=1e-3 * stroke)
-    a_servo = corner * corner * (ref - position) - 2.0 * damping * corner * velocity
+    a_servo = servo_acceleration(ref, position, velocity, corner=corner, damping=damping)
     f_act = smooth_clamp(base_mass * a_servo - mount_force, -force_limit, force_limit,
                          width=1e-3 * force_limit)
     return CouplingAxis(acceleration=(f_act + mount_force) / base_mass, actuator_force=f_act,

@@ -56,14 +56,49 @@ from .contact import (HYSTERESIS_MODELS, HysteresisModel, approach_velocity_rate
                       tdb_contact_stiffness)
 from .hydraulic import coupling_axis
 from .smooth import smooth_max
+from .linear import spring_damper_force
 from .whirl import whirl_command
 
-__all__ = ["tdb", "RaceModel", "ImpactVelocityModel"]
+__all__ = ["tdb", "RaceModel", "ImpactVelocityModel", "mount_force", "mount_frequency_response"]
 
 RaceModel = Literal["fixed", "rotating"]
 ImpactVelocityModel = Literal["latched", "reference"]
 
 _POS = (0.0, 1e15)
+
+
+def mount_force(k_b, c_b, displacement, velocity):
+    """Force of the mount on the TDB ring, ``-k_b (x_b - x_c) - c_b (v_b - v_c)`` (N).
+
+    ``displacement``, ``velocity``: the ring relative to its base (floats,
+    complex phasors or CasADi expressions).
+
+    Example
+    -------
+    >>> mount_force(1e7, 100.0, 1e-6, 0.0)
+    -10.0
+    """
+    return spring_damper_force(k_b, c_b, displacement, velocity)
+
+
+def mount_frequency_response(omega: float, *, k_b: float, c_b: float, m_b: float
+                             ) -> tuple[complex, complex]:
+    """``(H_b, T)`` of the ring on its mount at ``omega`` (rad/s), from :func:`mount_force`.
+
+    ``H_b`` the ring displacement per force on the ring (m/N) with the base at
+    rest, ``T`` the ring displacement per base displacement without contact:
+    ``m_b (i omega)^2 x_b = F + mount_force(x_b - x_c, i omega (x_b - x_c))``.
+
+    Example
+    -------
+    >>> H, T = mount_frequency_response(0.0, k_b=1e7, c_b=100.0, m_b=1.0)
+    >>> round(H.real * 1e7, 12), T
+    (1.0, (1+0j))
+    """
+    s = 1j * omega
+    z_mount = -mount_force(k_b, c_b, 1.0, s)  # mount dynamic stiffness k_b + i c_b omega
+    z_ring = z_mount + m_b * s * s
+    return 1.0 / z_ring, z_mount / z_ring
 
 
 def contact_stiffness(parameters: Mapping[str, float]) -> float:
@@ -220,8 +255,8 @@ def tdb(name: str = "tdb", *, race: RaceModel = "fixed", hysteresis: HysteresisM
                             rotor_surface_speed=speed * r_r, race_surface_speed=race_speed * r_b,
                             bore_radius=r_b)
 
-    mount_x = k_b * (x_b - xc) + c_b * (vx_b - vxc)
-    mount_y = k_b * (y_b - yc) + c_b * (vy_b - vyc)
+    mount_x = -mount_force(k_b, c_b, x_b - xc, vx_b - vxc)
+    mount_y = -mount_force(k_b, c_b, y_b - yc, vy_b - vyc)
     b.der(x_b, vx_b)
     b.der(y_b, vy_b)
     b.der(vx_b, (-con.fx - mount_x) / m_b)

@@ -34,6 +34,7 @@ import numpy as np
 
 from ..component import Component, ComponentBuilder, ComponentError
 from .bend import bend_distance_vector
+from .elements import unbalance_force
 from .model import LinearRotorSystem, RotorModel, as_system
 
 __all__ = ["SPEED_OUTPUT", "rigid_rotor_component", "rotor_fe_component"]
@@ -91,11 +92,11 @@ def rigid_rotor_component(*, name: str = "rotor", mass: float = 3.25,
     vx = b.state("vx", unit="m/s", description="velocity, x", nominal=1e-2)
     vy = b.state("vy", unit="m/s", description="velocity, y", nominal=1e-2)
     ang = sp * b.time
-    fu = m * e * sp**2
+    fux, fuy = unbalance_force(m * e, sp, ang + beta)
     b.der(x, vx)
     b.der(y, vy)
-    b.der(vx, (sum(fx) + fu * ca.cos(ang + beta)) / m)
-    b.der(vy, (sum(fy) + fu * ca.sin(ang + beta)) / m - g)
+    b.der(vx, (sum(fx) + fux) / m)
+    b.der(vy, (sum(fy) + fuy) / m - g)
     for s in stations:
         b.output(f"x_{s}", x, unit="m", description=f"rotor displacement at {s}, x")
         b.output(f"y_{s}", y, unit="m", description=f"rotor displacement at {s}, y")
@@ -217,11 +218,11 @@ def rotor_fe_component(model: RotorModel | LinearRotorSystem, *, name: str = "ro
     DM = ca.DM
     ang = sp * b.time
     acc = DM(A_K) @ q + DM(A_C) @ dq + sp * (DM(A_G) @ dq) + DM(B_F) @ ca.vertcat(*F)
-    fu = e * sp**2
-    acc = acc + fu * ca.cos(ang + beta) * DM(b_bx) + (fu * ca.sin(ang + beta) - g) * DM(b_by)
+    fux, fuy = unbalance_force(e, sp, ang + beta)
+    acc = acc + fux * DM(b_bx) + (fuy - g) * DM(b_by)
     for me, ph, bx, by in point:
-        fk = me * sp**2
-        acc = acc + fk * ca.cos(ang + ph) * DM(bx) + fk * ca.sin(ang + ph) * DM(by)
+        fkx, fky = unbalance_force(me, sp, ang + ph)
+        acc = acc + fkx * DM(bx) + fky * DM(by)
     if bend_station is not None:
         ca_, sa_ = ca.cos(ang), ca.sin(ang)
         acc = acc + (psi_u * ca_ - psi_v * sa_) * DM(b_px) + (psi_u * sa_ + psi_v * ca_) * DM(b_py)

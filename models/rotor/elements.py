@@ -47,6 +47,7 @@ from ..component import ComponentError
 from .materials import Material
 
 __all__ = [
+    "unbalance_force",
     "ShaftElement",
     "Disk",
     "PointMass",
@@ -316,6 +317,24 @@ class Unbalance:
         what = f"unbalance at node {self.node}"
         _finite("mass_eccentricity", self.mass_eccentricity, what=what, minimum=0.0)
         _finite("phase", self.phase, what=what)
+
+
+def unbalance_force(mass_eccentricity, speed, angle):
+    """Unbalance force on the rotor, ``me Omega^2 (cos angle, sin angle)`` (N).
+
+    ``angle`` is ``Omega t + phase``; with ``angle = phase`` the result is the
+    constant force in the frame rotating with the rotor. Floats or CasADi
+    expressions.
+
+    Example
+    -------
+    >>> [round(float(f), 6) for f in unbalance_force(1e-3, 100.0, 0.0)]
+    [10.0, 0.0]
+    """
+    import casadi as ca
+
+    f = mass_eccentricity * speed * speed
+    return f * ca.cos(angle), f * ca.sin(angle)
 
 
 @dataclass(frozen=True)

@@ -37,7 +37,7 @@ def _rho(ap):
 
 def test_passive_eq52_equilibria_and_stability_match_rub_modes(paper):
     a = assess_actuation(paper, Actuation(), bounce=False)
-    ref = solve_rub_modes(paper.problem)
+    ref = solve_rub_modes(paper.problem, variant="paper-eq52-rigid")  # the TDB is prescribed
     assert [e.trapped for e in a.equilibria] == [m.trapped for m in ref.modes] == [True, False]
     for e, m in zip(a.equilibria, ref.modes):
         assert e.contact_force_N == pytest.approx(m.contact_force_N, rel=1e-9)
@@ -50,7 +50,7 @@ def test_actuated_eq52_is_the_passive_problem_with_the_effective_unbalance(paper
     """Shift z -> z - z_b(t): the rubs are eq 52's at e_eff = |U_eff| / (m Omega^2), rotated."""
     p = paper.problem
     ue = effective_unbalance(paper, act)
-    ref = eq52_closed_form(p.with_(e=abs(ue) / (p.m_r * p.speed**2)))
+    ref = eq52_closed_form(p.with_(e=abs(ue) / (p.m_r * p.speed**2)), closure="rigid")
     got = assess_actuation(paper, act, bounce=False).equilibria
     assert len(got) == len(ref)
     assert len(ref) == (0 if act.whirl_amplitude == 7e-5 else 2)  # |U_eff| 259 N < 268.6 N

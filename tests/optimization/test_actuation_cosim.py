@@ -8,8 +8,9 @@ import pytest
 
 from rotorcosim.cosim.run import execute_scenario
 from rotorcosim.cosim.scenario import parse_scenario
+from rotorcosim.optimization.verify import fig9_actuation_problem
 from rotorcosim.optimization.actuation import (Actuation, ActuationOptions, contact_free_orbit,
-                                               fig9_actuation_problem, optimize_actuation)
+                                               optimize_actuation)
 from rotorcosim.optimization.verify import (actuation_scenario, compare_sweep,
                                             problem_from_scenario, verify_actuation)
 

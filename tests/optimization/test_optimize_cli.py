@@ -23,12 +23,16 @@ def test_trapped_mode_writes_the_report_and_the_verified_scenario(tmp_path):
     assert r["scenario"] == "fig9" and r["command"] == "trapped-mode"
     names = {(m["variant"], m["amb"], m["name"]): m for m in r["rub_modes"]}
     c1 = names[("paper-eq52", "ideal", "C1")]
-    assert c1["contact_force_N"] == pytest.approx(1871.7, abs=0.1) and c1["trapped"] is True
-    assert names[("paper-eq52", "ideal", "C2")]["trapped"] is False
+    assert c1["contact_force_N"] == pytest.approx(1955.0, rel=0.01) and c1["trapped"] is True
+    assert abs(c1["phase_lag_deg"] - 38.8) <= 0.5
+    c2 = names[("paper-eq52", "ideal", "C2")]
+    assert c2["contact_force_N"] == pytest.approx(1121.0, rel=0.01) and c2["trapped"] is False
+    assert names[("paper-eq52-rigid", "ideal", "C1")]["contact_force_N"] == \
+        pytest.approx(1871.7, abs=0.1)
     assert names[("refined", "describing-function", "C1")]["trapped"] is True
     for m in r["rub_modes"]:
         assert set(m) >= {"name", "variant", "contact_force_N", "phase_lag_deg", "trapped"}
-        assert m["variant"] in ("paper-eq52", "refined")
+        assert m["variant"] in ("paper-eq52", "paper-eq52-rigid", "refined")
     assert r["bounce_modes"] == []  # Table 1 (mu = 0.05): none
     a = r["actuation"]
     assert set(a) >= {"tdb_whirl_amplitude_m", "tdb_whirl_phase_rad", "amb_counter_force_N",

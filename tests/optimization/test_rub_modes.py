@@ -22,6 +22,13 @@ PAPER_MEAN_FORCE = 1650.0  # N, section 3.8 / Fig. 9
 
 @pytest.fixture(scope="module")
 def paper():
+    """Eq 52 closed by a rigid TDB (eps_rb = c_rb): the hand linearizations below are its."""
+    return solve_rub_modes(P, variant="paper-eq52-rigid")
+
+
+@pytest.fixture(scope="module")
+def mount():
+    """Eq 52 as the paper writes it: closed by the passive mount, eps_rb = c_rb + f_c / k_b."""
     return solve_rub_modes(P)
 
 
@@ -31,14 +38,32 @@ def refined():
 
 
 def test_eq52_casadi_equals_closed_form_and_two_solutions(paper):
-    closed = eq52_closed_form(P)
+    closed = eq52_closed_form(P, closure="rigid")
     assert len(paper.modes) == 2 and len(closed) == 2
     for m, (f, phi) in zip(paper.modes, closed):
         assert abs(m.contact_force_N - f) <= 1e-9 * f
         assert abs(m.phase_lag_rad - phi) <= 1e-9
         # and the root satisfies eq 52 as written
+        r = np.asarray(eq52_residual(P, m.contact_force_N, m.phase_lag_rad, closure="rigid"))
+        assert np.max(np.abs(r)) < 1e-12
+
+
+def test_eq52_mount_closure_table1(mount, paper):
+    """Table 1, 1000 rad/s: C1 1955 N at 38.8 deg (trapped), C2 1121 N at 148.0 deg (unstable)."""
+    assert mount.variant == "paper-eq52" and len(mount.modes) == 2
+    c1, c2 = mount.mode("C1"), mount.mode("C2")
+    assert c1.contact_force_N == pytest.approx(1955.0, rel=0.01)
+    assert abs(c1.phase_lag_deg - 38.8) <= 0.5 and c1.trapped
+    assert c2.contact_force_N == pytest.approx(1121.0, rel=0.01)
+    assert abs(c2.phase_lag_deg - 148.0) <= 0.5 and not c2.trapped
+    for m, (f, phi) in zip(mount.modes, eq52_closed_form(P)):
+        assert abs(m.contact_force_N - f) <= 1e-9 * f and abs(m.phase_lag_rad - phi) <= 1e-9
+        assert m.whirl_radius_m == pytest.approx(P.c_rb + f / P.k_b, rel=1e-12)
         r = np.asarray(eq52_residual(P, m.contact_force_N, m.phase_lag_rad))
         assert np.max(np.abs(r)) < 1e-12
+    # the rigid closure is 4-6 % lower
+    for mm, mr in zip(mount.modes, paper.modes):
+        assert 0.04 <= 1.0 - mr.contact_force_N / mm.contact_force_N <= 0.06
 
 
 def test_c1_trapped_c2_unstable(paper):
@@ -71,7 +96,7 @@ def test_lagrange_multiplier_is_eq52_contact_force(paper):
 
 def test_frictionless_limit():
     p0 = P.with_(mu=0.0)
-    res = solve_rub_modes(p0)
+    res = solve_rub_modes(p0, variant="paper-eq52-rigid")
     exact = frictionless_closed_form(p0)
     assert len(res.modes) == len(exact) == 2
     for m, (f, phi) in zip(res.modes, exact):

@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from rotorcosim.models.component import ComponentError
+from rotorcosim.optimization.verify import fig9_actuation_problem
 from rotorcosim.optimization.actuation import (Actuation, assess_actuation, contact_free_orbit,
-                                               fig9_actuation_problem)
+                                               )
 from rotorcosim.optimization.schedule import (Schedule, ScheduleOptions, optimize_schedule,
                                               reduced_model, simulate_schedule, trapped_state)
 from rotorcosim.optimization.verify import (scenario_with_events, verify_actuation,
