@@ -319,7 +319,7 @@ def _kind(v: Any) -> str:
 
 
 _TOP = ("name", "description", "experiment", "components", "connections", "events",
-        "initial", "outputs", "summary", "plots")
+        "initial", "outputs", "summary", "plots", "optimization")
 _EXPERIMENT = ("start_time", "stop_time", "step", "algorithm", "order", "extrapolation",
                "coupling", "iterations", "tolerance", "relaxation", "reuse", "adaptive",
                "min_step", "max_step", "error_tolerance", "indicators", "nominal", "parallel",

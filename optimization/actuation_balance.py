@@ -128,6 +128,8 @@ def actuation_problem(problem: ContactProblem | None = None, *, variant: Variant
                       amb_model: AMBModel = "describing-function",
                       pole_model: PoleModel = "independent",
                       amb_parameters: Mapping[str, float] | None = None,
+                      amb_values: Mapping[str, float] | None = None,
+                      controller=None,
                       tdb_parameters: Mapping[str, float] | None = None,
                       contact: TDBContact | Literal["rigid"] | None = None,
                       limits: ActuationLimits | None = None,
@@ -135,6 +137,7 @@ def actuation_problem(problem: ContactProblem | None = None, *, variant: Variant
     """Assemble an :class:`ActuationProblem` (defaults: Table 1, the Fig. 9 AMB).
 
     ``variant="paper-eq52"`` implies the ideal AMB, a prescribed TDB and a rigid contact.
+    ``amb_values`` and ``controller``: see :func:`~.actuation_plant.synchronous_amb`.
 
     Example
     -------
@@ -155,7 +158,8 @@ def actuation_problem(problem: ContactProblem | None = None, *, variant: Variant
     elif contact != "rigid" and not isinstance(contact, TDBContact):
         raise ComponentError(f"actuation_problem: contact: expected a TDBContact, 'rigid' or "
                              f"None, found {contact!r}")
-    amb = synchronous_amb(p, model=amb_model, pole_model=pole_model, parameters=amb_parameters)
+    amb = synchronous_amb(p, model=amb_model, pole_model=pole_model, parameters=amb_parameters,
+                          values=amb_values, controller=controller)
     return ActuationProblem(p, variant, amb, tdb_drive(p, parameters=tdb_parameters),
                             None if contact == "rigid" else contact, lim, unbalance_phase)
 

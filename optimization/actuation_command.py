@@ -91,9 +91,21 @@ class Actuation:
         return cls(abs(c), cmath.phase(c) if abs(c) > 0 else 0.0,
                    abs(f), cmath.phase(f) if abs(f) > 0 else 0.0)
 
-    def parameters(self, *, tdb: str = "tdb", amb: str = "amb") -> dict[str, float]:
-        """The scenario variables this actuation sets (``"tdb.whirl_amplitude"``...)."""
-        return {f"{tdb}.whirl_amplitude": self.whirl_amplitude,
-                f"{tdb}.whirl_phase": self.whirl_phase,
-                f"{amb}.controller.counter_force_amplitude": self.counter_force,
-                f"{amb}.controller.counter_force_phase": self.counter_phase}
+    def parameters(self, *, tdb: str = "tdb", amb: str = "amb",
+                   counter: str | None = None) -> dict[str, float]:
+        """The scenario variables this actuation sets (``"tdb.whirl_amplitude"``...).
+
+        ``counter``: prefix of the counter-force variables (default
+        ``"<amb>.controller"``); ``""`` for a scenario without that handle, where
+        a non-zero counter-force is an error.
+        """
+        out = {f"{tdb}.whirl_amplitude": self.whirl_amplitude,
+               f"{tdb}.whirl_phase": self.whirl_phase}
+        pre = f"{amb}.controller" if counter is None else counter
+        if pre:
+            out[f"{pre}.counter_force_amplitude"] = self.counter_force
+            out[f"{pre}.counter_force_phase"] = self.counter_phase
+        elif self.counter_force != 0.0:
+            raise ComponentError(f"Actuation: counter-force {self.counter_force} N, but the "
+                                 f"scenario has no counter-force handle")
+        return out

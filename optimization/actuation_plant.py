@@ -19,7 +19,7 @@ from __future__ import annotations
 import cmath
 import math
 from dataclasses import dataclass
-from typing import Literal, Mapping
+from typing import Callable, Literal, Mapping
 
 import casadi as ca
 import numpy as np
@@ -155,7 +155,10 @@ def _describing_function(P, pole_model: PoleModel, G: complex, H: complex,
     w = ca.SX.sym("w", 2)
     iff = ca.SX.sym("i_ff", 2)
     u = -_cmul(G, w) + iff
-    ux, uy = smooth_vector_clamp(u[0], u[1], i_lim, width=1e-3 * i_lim)
+    if math.isfinite(i_lim):
+        ux, uy = smooth_vector_clamp(u[0], u[1], i_lim, width=1e-3 * i_lim)
+    else:  # an identified controller without a declared current limit
+        ux, uy = u[0], u[1]
     cur = _cmul(H, ca.vertcat(ux, uy))
     acc = ca.SX.zeros(2)
     for k in range(samples):
@@ -171,6 +174,8 @@ def _describing_function(P, pole_model: PoleModel, G: complex, H: complex,
 def synchronous_amb(problem: ContactProblem, *, model: AMBModel = "describing-function",
                     pole_model: PoleModel = "independent",
                     parameters: Mapping[str, float] | None = None,
+                    values: Mapping[str, float] | None = None,
+                    controller: Callable[[float], complex] | None = None,
                     samples: int = 16) -> SynchronousAMB:
     """The AMB for synchronous orbits at ``problem.speed``.
 
@@ -184,6 +189,14 @@ def synchronous_amb(problem: ContactProblem, *, model: AMBModel = "describing-fu
     pole_model, parameters:
         The builtin ``amb``'s magnetic circuit and parameter overrides
         (``"controller.zeta"``...), as in a scenario's ``build``/``parameters``.
+    values:
+        All parameter values (``controller.*``, ``actuator.*``) instead of the
+        builtin ``amb`` with ``parameters``: a split AMB's components.
+    controller:
+        ``omega -> G`` (A/m), the current demand per metre of displacement
+        *including* the controller's output hold, for a controller identified
+        from its FMU (:mod:`.identify`); then the hold is not applied again, and
+        ``values`` needs only ``actuator.*`` and ``controller.max_control_current``.
     samples:
         Points per revolution of the describing function's harmonic balance.
 
@@ -207,18 +220,26 @@ def synchronous_amb(problem: ContactProblem, *, model: AMBModel = "describing-fu
                               Z / k_i, math.inf)
     if int(samples) != samples or samples < 8:
         raise ComponentError(f"synchronous_amb: samples: expected an integer >= 8, found {samples}")
-    P = _amb_parameters(pole_model, parameters)
+    P = dict(values) if values is not None else _amb_parameters(pole_model, parameters)
     from ..models.bearings.amb_actuator import actuator_linearization, amb_actuator
 
     act = amb_actuator(pole_model=pole_model, parameters={k.split(".", 1)[1]: v for k, v in
                                                          P.items() if k.startswith("actuator.")})
     lin = actuator_linearization(act, pole_model=pole_model)
 
+    def transfers(omega):
+        if controller is None:
+            return _amb_transfers(P, omega)
+        from ..models.bearings.linear import first_order_lag_response
+
+        return controller(omega), first_order_lag_response(P["actuator.amplifier_bandwidth"],
+                                                           omega)
+
     def Z_of(omega):
-        G, H = _amb_transfers(P, omega)
+        G, H = transfers(omega)
         return lin.current_gain * H * G - lin.negative_stiffness
 
-    G, H = _amb_transfers(P, W)
+    G, H = transfers(W)
     h = 1e-4 * W
     slope = (Z_of(W + h) - Z_of(W - h)) / (2.0 * h)
     df = _describing_function(P, pole_model, G, H, int(samples)) \

@@ -269,7 +269,7 @@ class Schedule:
         """The actuation held after the schedule."""
         return self.actuation(self.segments - 1)
 
-    def events(self, *, tdb: str = "tdb", amb: str = "amb",
+    def events(self, *, tdb: str = "tdb", amb: str = "amb", counter: str | None = None,
                step: float = 1e-5) -> list[dict[str, Any]]:
         """``[[events]]``: envelope and first segment at the decision time, then one per segment.
 
@@ -279,7 +279,7 @@ class Schedule:
         for k in range(self.segments):
             t = self.decision_time + k * self.segment_duration
             t = round(t / step) * step
-            vals = self.actuation(k).parameters(tdb=tdb, amb=amb)
+            vals = self.actuation(k).parameters(tdb=tdb, amb=amb, counter=counter)
             if k == 0:
                 vals[f"{tdb}.whirl_start_time"] = self.decision_time + self.start_delay
                 vals[f"{tdb}.whirl_ramp_time"] = self.ramp_time

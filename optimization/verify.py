@@ -35,10 +35,9 @@ import numpy as np
 
 from ..models.component import ComponentError
 
-from .actuation import (Actuation, ActuationLimits, ActuationProblem, AMBModel, Variant,
-                        actuation_problem, assess_actuation)
-
-import functools
+from .actuation import Actuation, ActuationProblem, assess_actuation
+from .roles import (ScenarioRoles, fig9_actuation_problem, load, problem_from_scenario,
+                    scenario_roles)
 
 __all__ = ["ACTUATION_VARIABLES", "problem_from_scenario", "actuation_events",
            "scenario_with_events", "actuation_scenario", "write_scenario", "recovery_metrics",
@@ -48,111 +47,21 @@ __all__ = ["ACTUATION_VARIABLES", "problem_from_scenario", "actuation_events",
 #: scenario variables (relative to the component names) an actuation sets
 ACTUATION_VARIABLES = ("whirl_amplitude", "whirl_phase", "whirl_start_time", "whirl_ramp_time",
                        "whirl_backward_amplitude", "whirl_frequency_offset",
-                       "controller.counter_force_amplitude", "controller.counter_force_phase")
+                       "controller.counter_force_amplitude", "controller.counter_force_phase",
+                       "counter_force_amplitude", "counter_force_phase")
 
 ScenarioLike = Any  # str | os.PathLike | Scenario
 
 
 def _scenario(scenario: ScenarioLike):
-    from ..cosim.scenario import Scenario
-    from ..cosim.loading import load_scenario
-
-    return scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
-
-
-def _values(scn, comp: str) -> dict[str, float]:
-    from ..models.registry import builtin_component, split_build_options
-
-    if comp not in scn.components:
-        raise ComponentError(f"{scn.origin}: expected a component {comp!r}; found "
-                             f"{sorted(scn.components)}")
-    spec = scn.components[comp]
-    if spec.builtin is None:
-        raise ComponentError(f"{scn.origin}: components.{comp}: the optimization reads the "
-                             f"equations of builtin components; found fmu = {spec.fmu!r}")
-    c = builtin_component(spec.builtin, **split_build_options(spec.build)[1])
-    vals = {q.name: q.value for q in c.parameters}
-    vals.update({k: float(v) for k, v in spec.parameters.items()})
-    return vals
-
-
-def problem_from_scenario(scenario: ScenarioLike = "fig9", *, variant: Variant = "refined",
-                          amb_model: AMBModel = "describing-function",
-                          limits: ActuationLimits | None = None, rotor: str = "rotor",
-                          amb: str = "amb", tdb: str = "tdb") -> ActuationProblem:
-    """The :class:`~.actuation.ActuationProblem` of a scenario's rotor, AMB and TDB.
-
-    Parameters
-    ----------
-    scenario:
-        Path, builtin name or parsed scenario with builtin ``rotor``, ``amb`` and
-        ``tdb`` components (fixed TDB race).
-    variant, amb_model:
-        See :func:`~.actuation.actuation_problem`.
-    limits:
-        Default: :class:`~.actuation.ActuationLimits` with the TDB's stroke and
-        actuator force and the rotor's gravity.
-    rotor, amb, tdb:
-        Component names in the scenario.
-
-    Example
-    -------
-    >>> ap = problem_from_scenario("fig9")
-    >>> ap.problem.speed, ap.amb.model
-    (1000.0, 'describing-function')
-    """
-    from ..models.bearings.contact import hysteresis_factor
-    from ..models.bearings.tdb import contact_stiffness
-    from ..models.registry import split_build_options
-
-    from .problem import TDBContact, table1_problem
-
-    scn = _scenario(scenario)
-    r, a, t = _values(scn, rotor), _values(scn, amb), _values(scn, tdb)
-    amb_opts = split_build_options(scn.components[amb].build)[1]
-    tdb_opts = split_build_options(scn.components[tdb].build)[1]
-    if tdb_opts.get("race", "fixed") != "fixed":
-        raise ComponentError(f"{scn.origin}: components.{tdb}.build.race: the rub formulation "
-                             f"is that of a fixed race (friction mu f_n); found "
-                             f"{tdb_opts['race']!r}")
-    p = table1_problem(m_r=r["mass"], e=r["unbalance_eccentricity"], speed=r["speed"],
-                       g=r["gravity"], c_rb=t["clearance"], R_b=t["bore_radius"],
-                       R_r=t["bore_radius"] - t["clearance"], mu=t["friction_coefficient"],
-                       m_b=t["ring_mass"], k_b=t["mount_stiffness"], c_b=t["mount_damping"],
-                       restitution=t["restitution"], c_ra=a["actuator.gap"],
-                       omega_n=a["controller.omega_n"], xi=a["controller.zeta"])
-    contact = TDBContact(stiffness=contact_stiffness(t),
-                         hysteresis=float(hysteresis_factor(t["restitution"])),
-                         impact_velocity=t.get("impact_velocity_floor",
-                                               t.get("reference_impact_velocity", 0.05)),
-                         friction_velocity_scale=t["friction_velocity_scale"])
-    lim = limits if limits is not None else ActuationLimits(
-        stroke=t["actuator_stroke"], actuator_force=t["actuator_force_limit"],
-        gravity=r["gravity"])
-    amb_par = {k: v for k, v in scn.components[amb].parameters.items()}
-    return actuation_problem(p, variant=variant, amb_model=amb_model,
-                             pole_model=amb_opts.get("pole_model", "coupled"),
-                             amb_parameters=amb_par, tdb_parameters=t, contact=contact,
-                             limits=lim, unbalance_phase=r["unbalance_phase"])
-
-
-@functools.lru_cache(maxsize=4)
-def fig9_actuation_problem(amb_model: AMBModel = "describing-function") -> ActuationProblem:
-    """The actuation problem of the builtin Fig. 9 scenario (cached).
-
-    Example
-    -------
-    >>> fig9_actuation_problem().amb.model
-    'describing-function'
-    """
-    return problem_from_scenario("fig9", amb_model=amb_model)
+    return load(scenario.scenario if isinstance(scenario, ScenarioRoles) else scenario)
 
 
 # -----------------------------------------------------------------------------
 # export
 # -----------------------------------------------------------------------------
 def actuation_events(actuation: Actuation, *, time: float = 0.15, tdb: str = "tdb",
-                     amb: str = "amb") -> list[dict[str, Any]]:
+                     amb: str = "amb", counter: str | None = None) -> list[dict[str, Any]]:
     """``[[events]]`` tables setting ``actuation`` at ``time``.
 
     Example
@@ -160,18 +69,30 @@ def actuation_events(actuation: Actuation, *, time: float = 0.15, tdb: str = "td
     >>> actuation_events(Actuation(5e-5, 1.0))[0]["set"]["tdb.whirl_amplitude"]
     5e-05
     """
-    return [{"time": float(time), "set": actuation.parameters(tdb=tdb, amb=amb)}]
+    return [{"time": float(time), "set": actuation.parameters(tdb=tdb, amb=amb, counter=counter)}]
 
 
 def _is_actuation(name: str, tdb: str, amb: str) -> bool:
     comp, _, var = name.partition(".")
-    return (comp == tdb and var in ACTUATION_VARIABLES) or \
-        (comp == amb and var in ACTUATION_VARIABLES)
+    return comp in (tdb, amb) and var in ACTUATION_VARIABLES
+
+
+def _names(scenario, tdb: str | None, amb: str | None, counter: str | None):
+    """``(tdb, amb, counter)`` names: given ones, else the scenario's roles."""
+    if tdb is not None and amb is not None:
+        return tdb, amb, counter
+    try:
+        r = scenario if isinstance(scenario, ScenarioRoles) else scenario_roles(scenario)
+    except ComponentError:
+        return tdb or "tdb", amb or "amb", counter
+    own = r.amb if r.amb else r.controller
+    pre = counter if counter is not None else (r.counter_prefix or "")
+    return tdb or r.tdb, amb or own, pre
 
 
 def scenario_with_events(scenario: ScenarioLike, events: Sequence[Mapping[str, Any]], *,
                          name: str | None = None, description: str | None = None,
-                         tdb: str = "tdb", amb: str = "amb") -> str:
+                         tdb: str | None = None, amb: str | None = None) -> str:
     """TOML text of ``scenario`` with its actuation events replaced by ``events``.
 
     Values of other variables in the original events are kept (their events
@@ -189,6 +110,7 @@ def scenario_with_events(scenario: ScenarioLike, events: Sequence[Mapping[str, A
     from ..cosim.scenario import parse_scenario
 
     scn = _scenario(scenario)
+    tdb, amb, _ = _names(scenario, tdb, amb, None)
     data = tomllib.loads(scn.text)
     kept = []
     for ev in data.get("events", []):
@@ -213,7 +135,8 @@ def scenario_with_events(scenario: ScenarioLike, events: Sequence[Mapping[str, A
 
 def actuation_scenario(actuation: Actuation, scenario: ScenarioLike = "fig9", *,
                        time: float | None = None, name: str | None = None,
-                       tdb: str = "tdb", amb: str = "amb") -> str:
+                       tdb: str | None = None, amb: str | None = None,
+                       counter: str | None = None) -> str:
     """TOML text of ``scenario`` with ``actuation`` set at ``time``.
 
     ``time`` defaults to the first event of the scenario that sets an actuation
@@ -225,6 +148,7 @@ def actuation_scenario(actuation: Actuation, scenario: ScenarioLike = "fig9", *,
     True
     """
     scn = _scenario(scenario)
+    tdb, amb, counter = _names(scenario, tdb, amb, counter)
     if time is None:
         t_act = [ev.time for ev in scn.events if any(_is_actuation(k, tdb, amb)
                                                      for k in ev.values)]
@@ -232,7 +156,8 @@ def actuation_scenario(actuation: Actuation, scenario: ScenarioLike = "fig9", *,
     desc = (f"{scn.description} -- optimized synchronous actuation from {time} s: whirl "
             f"{actuation.whirl_amplitude:.4g} m at {actuation.whirl_phase:.4f} rad, "
             f"counter-force {actuation.counter_force:.4g} N at {actuation.counter_phase:.4f} rad")
-    return scenario_with_events(scn, actuation_events(actuation, time=time, tdb=tdb, amb=amb),
+    return scenario_with_events(scn, actuation_events(actuation, time=time, tdb=tdb, amb=amb,
+                                                      counter=counter),
                                 name=name, description=desc, tdb=tdb, amb=amb)
 
 
@@ -358,7 +283,7 @@ def verify_actuation(actuation: Actuation, scenario: ScenarioLike = "fig9", *,
     True
     """
     scn = _scenario(scenario)
-    text = actuation_scenario(actuation, scn, time=time)
+    text = actuation_scenario(actuation, scenario, time=time)
     from ..cosim.scenario import parse_scenario
 
     parsed = parse_scenario(text, origin="optimized.toml", base_dir=scn.base_dir)
