@@ -545,10 +545,8 @@ def _starts(p: ContactProblem, s: BounceSearch):
         for i, a in enumerate(alphas):
             z0 = c * np.exp(1j * a)
             v0 = _return_velocities(p, z0, c * np.exp(1j * (a + W * taus)), taus)
-            z1 = np.empty_like(v0)
-            v1 = np.empty_like(v0)
-            for j, (v, t) in enumerate(zip(v0, taus)):
-                z1[j], v1[j] = flight(p, z0, v, t)
+            with np.errstate(invalid="ignore", over="ignore"):
+                z1, v1 = flight(p, z0, v0, taus)  # elementwise over the flight times
             n1 = z1 / np.abs(z1)
             vn1, vt1 = (v1 * np.conj(n1)).real, (v1 * np.conj(n1)).imag
             vl = v0 * np.exp(-1j * a)
@@ -556,13 +554,15 @@ def _starts(p: ContactProblem, s: BounceSearch):
                          + 1j * (vl.imag - vt1 + p.mu * (1 + p.restitution) * vn1)) / vs
             R[i] = np.where(np.isfinite(res), res, np.inf)
             V[i] = vl
-        for i in range(len(alphas)):
-            for j in range(len(taus)):
-                nb = [R[(i + di) % len(alphas), j + dj] for di in (-1, 0, 1) for dj in (-1, 0, 1)
-                      if 0 <= j + dj < len(taus) and (di, dj) != (0, 0)]
-                if np.isfinite(R[i, j]) and all(R[i, j] <= v for v in nb):
-                    out.append(np.array([alphas[i], V[i, j].real / vs, V[i, j].imag / vs,
-                                         taus[j] / T]))
+        # local minima over the 8 neighbours (periodic in the angle, not in the flight time)
+        Rp = np.pad(R, ((0, 0), (1, 1)), constant_values=np.inf)
+        is_min = np.isfinite(R)
+        for di in (-1, 0, 1):
+            for dj in (-1, 0, 1):
+                if (di, dj) != (0, 0):
+                    is_min &= R <= np.roll(Rp, -di, axis=0)[:, 1 + dj:1 + dj + len(taus)]
+        for i, j in zip(*np.nonzero(is_min)):
+            out.append(np.array([alphas[i], V[i, j].real / vs, V[i, j].imag / vs, taus[j] / T]))
         return out
     da = 2 * np.pi / k
     for a in alphas:
