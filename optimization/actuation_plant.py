@@ -19,7 +19,7 @@ from __future__ import annotations
 import cmath
 import math
 from dataclasses import dataclass
-from typing import Callable, Literal, Mapping
+from typing import Literal, Mapping
 
 import casadi as ca
 import numpy as np
@@ -90,6 +90,9 @@ class SynchronousAMB:
         Length limit of the control-current vector (A).
     describing_function:
         ``(w[2], i_ff[2]) -> F1[2]`` (m, A -> N) for the nonlinear model, else ``None``.
+    identified:
+        The identified controller (:class:`~.identify.IdentifiedController`) whose
+        response it uses, else ``None`` (the controller's equations).
     """
 
     model: AMBModel
@@ -101,6 +104,7 @@ class SynchronousAMB:
     feedback_current: complex
     max_control_current: float
     describing_function: ca.Function | None = None
+    identified: object | None = None
 
     def force(self, w, counter):
         """First-harmonic AMB force (N, rotating frame) at ``w`` with counter-force ``counter``.
@@ -175,7 +179,7 @@ def synchronous_amb(problem: ContactProblem, *, model: AMBModel = "describing-fu
                     pole_model: PoleModel = "independent",
                     parameters: Mapping[str, float] | None = None,
                     values: Mapping[str, float] | None = None,
-                    controller: Callable[[float], complex] | None = None,
+                    controller=None,
                     samples: int = 16) -> SynchronousAMB:
     """The AMB for synchronous orbits at ``problem.speed``.
 
@@ -193,7 +197,8 @@ def synchronous_amb(problem: ContactProblem, *, model: AMBModel = "describing-fu
         All parameter values (``controller.*``, ``actuator.*``) instead of the
         builtin ``amb`` with ``parameters``: a split AMB's components.
     controller:
-        ``omega -> G`` (A/m), the current demand per metre of displacement
+        An object with ``at(omega) -> G`` (A/m; :class:`~.identify.IdentifiedController`),
+        the current demand per metre of displacement
         *including* the controller's output hold, for a controller identified
         from its FMU (:mod:`.identify`); then the hold is not applied again, and
         ``values`` needs only ``actuator.*`` and ``controller.max_control_current``.
@@ -232,7 +237,7 @@ def synchronous_amb(problem: ContactProblem, *, model: AMBModel = "describing-fu
             return _amb_transfers(P, omega)
         from ..models.bearings.linear import first_order_lag_response
 
-        return controller(omega), first_order_lag_response(P["actuator.amplifier_bandwidth"],
+        return controller.at(omega), first_order_lag_response(P["actuator.amplifier_bandwidth"],
                                                            omega)
 
     def Z_of(omega):
@@ -245,7 +250,7 @@ def synchronous_amb(problem: ContactProblem, *, model: AMBModel = "describing-fu
     df = _describing_function(P, pole_model, G, H, int(samples)) \
         if model == "describing-function" else None
     return SynchronousAMB(model, W, Z_of(W), slope, H, lin.current_gain, G,
-                          P["controller.max_control_current"], df)
+                          P["controller.max_control_current"], df, controller)
 
 
 # =============================================================================

@@ -24,7 +24,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-__all__ = ["add_optimize_parser", "main_optimize", "trapped_mode_report", "schedule_report"]
+__all__ = ["add_optimize_parser", "main_optimize", "trapped_mode_report", "schedule_report",
+           "Progress"]
 
 
 def _finite(v):
@@ -55,29 +56,33 @@ def _actuation_dict(a) -> dict[str, float]:
             "amb_counter_force_N": a.counter_force, "amb_counter_phase_rad": a.counter_phase}
 
 
-def trapped_mode_report(scenario="fig9", *, actuators: str = "tdb",
-                        amb_model: str = "describing-function", verify: bool = True,
-                        out_dir: str | Path | None = None) -> dict[str, Any]:
-    """Trapped modes of the scenario's system, least-effort actuation, co-simulated check.
-
-    Returns the content of ``optimization.json``; with ``out_dir`` also writes
-    ``optimized.toml`` there.
+class Progress:
+    """One line per stage on stderr (``rotorcosim optimize: [3.2 s] stage``); silent if off.
 
     Example
     -------
-    >>> r = trapped_mode_report(verify=False)                           # doctest: +SKIP
-    >>> r["actuation"]["tdb_whirl_amplitude_m"] < 1e-4                   # doctest: +SKIP
-    True
+    >>> Progress(enabled=False)("rub modes")
     """
-    from .actuation import assess_actuation, Actuation, optimize_actuation
-    from .bounce_modes import find_bounce_orbits
-    from .rub_modes import VARIANTS, solve_rub_modes
-    from .verify import (_scenario, actuation_scenario, problem_from_scenario, verify_actuation,
-                         write_scenario)
 
-    t0 = time.perf_counter()
-    scn = _scenario(scenario)
-    ap = problem_from_scenario(scn, amb_model=amb_model)
+    def __init__(self, *, enabled: bool = True, stream=None):
+        self.enabled = enabled
+        self.stream = stream if stream is not None else sys.stderr
+        self.t0 = time.perf_counter()
+
+    def __call__(self, line: str) -> None:
+        if self.enabled:
+            print(f"rotorcosim optimize: [{time.perf_counter() - self.t0:5.1f} s] {line}",
+                  file=self.stream, flush=True)
+
+
+def _quiet(_line: str) -> None:
+    return None
+
+
+def _rub_modes(ap) -> list[dict[str, Any]]:
+    from .actuation import Actuation, assess_actuation
+    from .rub_modes import VARIANTS, solve_rub_modes
+
     p = ap.problem
     modes = []
     for variant in VARIANTS:
@@ -86,22 +91,81 @@ def trapped_mode_report(scenario="fig9", *, actuators: str = "tdb",
         for m in res.modes:
             modes.append({"name": m.name, "variant": variant, "amb": "ideal",
                           "contact_force_N": m.contact_force_N, "phase_lag_deg": m.phase_lag_deg,
-                          "trapped": m.trapped})
+                          "whirl_radius_m": m.whirl_radius_m, "trapped": m.trapped})
     if ap.amb.model != "ideal":
         passive = assess_actuation(ap, Actuation(), bounce=False)
         for i, e in enumerate(passive.equilibria):
             modes.append({"name": f"C{i + 1}", "variant": "refined", "amb": ap.amb.model,
                           "contact_force_N": e.contact_force_N,
                           "phase_lag_deg": e.phase_lag_deg, "trapped": e.trapped})
+    return modes
+
+
+def _setup(scenario, progress, **kw):
+    from .roles import ScenarioRoles, problem_from_scenario, scenario_roles
+
+    roles = scenario if isinstance(scenario, ScenarioRoles) else scenario_roles(scenario)
+    progress(f"roles: rotor {roles.rotor}, tdb {roles.tdb}, "
+             + (f"amb {roles.amb}" if roles.amb else
+                f"controller {roles.controller} ({roles.controller_source}) + actuator "
+                f"{roles.actuator}") + f"; handles {list(roles.actuators)}")
+    ap = problem_from_scenario(roles, progress=progress, **kw)
+    return roles, ap
+
+
+def _check_actuators(roles, actuators: str) -> None:
+    from .roles import RoleError
+
+    need = ("tdb", "amb") if actuators == "both" else (actuators,)
+    missing = [a for a in need if a not in roles.actuators]
+    if missing:
+        raise RoleError(f"{roles.scenario.origin}: role 'actuators': --actuators {actuators} "
+                        f"needs the handle(s) {missing}; the scenario has "
+                        f"{list(roles.actuators)}")
+
+
+def trapped_mode_report(scenario="fig9", *, actuators: str = "tdb",
+                        amb_model: str = "describing-function", verify: bool = True,
+                        out_dir: str | Path | None = None, limits=None,
+                        progress=None) -> dict[str, Any]:
+    """Trapped modes of the scenario's system, least-effort actuation, co-simulated check.
+
+    Returns the content of ``optimization.json``; with ``out_dir`` also writes
+    ``optimized.toml`` there. ``progress``: a callable taking one line per stage.
+
+    Example
+    -------
+    >>> r = trapped_mode_report(verify=False)                           # doctest: +SKIP
+    >>> r["actuation"]["tdb_whirl_amplitude_m"] < 1e-4                   # doctest: +SKIP
+    True
+    """
+    from .actuation import optimize_actuation
+    from .bounce_modes import find_bounce_orbits
+    from .verify import actuation_scenario, verify_actuation, write_scenario
+
+    t0 = time.perf_counter()
+    say = progress or _quiet
+    roles, ap = _setup(scenario, say, amb_model=amb_model, limits=limits)
+    _check_actuators(roles, actuators)
+    scn = roles.scenario
+    p = ap.problem
+    say("rub modes (eq 52 with the mount and the rigid closure, refined)")
+    modes = _rub_modes(ap)
+    say("bounce orbits (impulsive model)")
     bounce = find_bounce_orbits(p)
     bounce_modes = [{"name": o.name, "trapped": o.trapped,
                      "largest_multiplier": float(max(abs(o.multipliers))),
                      "phase_lag_deg": o.phase_lag_deg} for o in bounce.orbits]
+    say(f"least-effort actuation ({actuators}): IPOPT multi-start")
     opt = optimize_actuation(ap, actuators=actuators)
     a = opt.assessment
+    say(f"optimum: whirl {opt.actuation.whirl_amplitude:.4g} m at "
+        f"{opt.actuation.whirl_phase:.4f} rad, counter-force {opt.actuation.counter_force:.4g} N"
+        f" ({len(opt.starts)} solves, {opt.wall_time_s:.1f} s)")
     report: dict[str, Any] = {
         "command": "trapped-mode",
         "scenario": scn.name,
+        "roles": roles.as_dict(),
         "formulation": {"variant": ap.variant, "amb_model": ap.amb.model,
                         "actuators": actuators,
                         "existence_margin": ap.limits.existence_margin,
@@ -126,39 +190,47 @@ def trapped_mode_report(scenario="fig9", *, actuators: str = "tdb",
                                   "iterations": s.iterations, "wall_time_s": s.wall_time_s,
                                   "effort": s.effort} for s in opt.starts]},
     }
-    text = actuation_scenario(opt.actuation, scn)
+    if ap.amb.identified is not None:
+        report["identification"] = ap.amb.identified.as_dict()
+    text = actuation_scenario(opt.actuation, roles)
     if out_dir is not None:
         write_scenario(Path(out_dir) / "optimized.toml", text)
     if verify:
-        v = verify_actuation(opt.actuation, scn)
+        say(f"verification: co-simulating {scn.name} with the optimized actuation")
+        v = verify_actuation(opt.actuation, roles)
         report["verification"] = {**v.as_dict(), "scenario_file": "optimized.toml"}
     report["wall_time_s"] = time.perf_counter() - t0
     return report
 
 
 def schedule_report(scenario="fig9", *, options=None, verify: bool = True,
-                    out_dir: str | Path | None = None) -> dict[str, Any]:
+                    out_dir: str | Path | None = None, limits=None,
+                    progress=None) -> dict[str, Any]:
     """Optimized actuation schedule (:func:`~.schedule.optimize_schedule`) and its co-simulation.
 
     Returns the content of ``schedule.json``; with ``out_dir`` also writes
     ``optimized.toml`` there.
     """
     from .schedule import ScheduleOptions, optimize_schedule
-    from .verify import _scenario, problem_from_scenario, scenario_with_events, verify_events, \
-        write_scenario
+    from .verify import scenario_with_events, verify_events, write_scenario
 
     t0 = time.perf_counter()
-    scn = _scenario(scenario)
+    say = progress or _quiet
     opt = options if options is not None else ScheduleOptions()
-    ap = problem_from_scenario(scn)
+    roles, ap = _setup(scenario, say, limits=limits)
+    _check_actuators(roles, opt.actuators)
+    scn = roles.scenario
     t_act = [ev.time for ev in scn.events if any(k.endswith("whirl_amplitude")
                                                  for k in ev.values)]
     decision = min(t_act) if t_act else 0.0
-    r = optimize_schedule(ap, decision_time=decision, options=opt)
+    say(f"schedule: multiple shooting over {opt.horizon} s from {decision} s "
+        f"({opt.intervals} intervals, {opt.segments} segments)")
+    r = optimize_schedule(ap, decision_time=decision, options=opt, progress=say)
     s = r.schedule
     report: dict[str, Any] = {
         "command": "schedule",
         "scenario": scn.name,
+        "roles": roles.as_dict(),
         "formulation": {"model": "reduced rotating-frame model: rotor, TDB ring on its mount, "
                                  "actuated base with the hydraulic servo, Hertz contact with "
                                  "hysteresis and tanh friction, 8-pole AMB by its describing "
@@ -178,12 +250,18 @@ def schedule_report(scenario="fig9", *, options=None, verify: bool = True,
                                   "wall_time_s": st.wall_time_s, "objective": st.objective}
                                  for st in r.starts]},
     }
-    text = scenario_with_events(scn, s.events(step=scn.experiment.step),
+    if ap.amb.identified is not None:
+        report["identification"] = ap.amb.identified.as_dict()
+    own = roles.amb if roles.amb else roles.controller
+    text = scenario_with_events(roles, s.events(tdb=roles.tdb, amb=own,
+                                                counter=roles.counter_prefix or "",
+                                                step=scn.experiment.step),
                                 description=f"{scn.description} -- optimized actuation "
                                             f"schedule from {decision} s")
     if out_dir is not None:
         write_scenario(Path(out_dir) / "optimized.toml", text)
     if verify:
+        say(f"verification: co-simulating {scn.name} with the optimized schedule")
         v = verify_events(text, actuation_time=decision, base_dir=scn.base_dir,
                           horizon=opt.horizon)
         report["verification"] = {**v.as_dict(), "scenario_file": "optimized.toml"}
@@ -240,6 +318,9 @@ def add_optimize_parser(subparsers) -> Any:
         c.add_argument("--out", metavar="DIR", default=None, help="output folder")
         c.add_argument("--no-verify", action="store_true",
                        help="skip the co-simulation of the optimized actuation")
+        c.add_argument("--max-whirl-amplitude", type=float, default=None, metavar="M",
+                       help="bound on the TDB whirl amplitude (m; default: the TDB's stroke)")
+        c.add_argument("--quiet", action="store_true", help="no progress lines")
         c.set_defaults(func=main_optimize)
     o.set_defaults(func=main_optimize, optimize_parser=o)
     return o
@@ -257,16 +338,19 @@ def main_optimize(args) -> int:
         if parser is not None:
             parser.print_help()
         return 2
+    say = Progress(enabled=not getattr(args, "quiet", False))
     try:
         scn = load_scenario(args.scenario)
         suffix = "trapped-mode" if cmd == "trapped-mode" else "schedule"
         out = Path(args.out) if args.out else Path("runs") / f"{scn.name}-{suffix}"
-        out.mkdir(parents=True, exist_ok=True)
         verify = not args.no_verify
+        limits = _limits(scn, args.max_whirl_amplitude)
+        path = out / ("optimization.json" if cmd == "trapped-mode" else "schedule.json")
         if cmd == "trapped-mode":
-            report = trapped_mode_report(scn, actuators=args.actuators,
-                                         amb_model=args.amb_model, verify=verify, out_dir=out)
-            path = out / "optimization.json"
+            out.mkdir(parents=True, exist_ok=True)
+            report = trapped_mode_report(scn, actuators=args.actuators, amb_model=args.amb_model,
+                                         verify=verify, out_dir=out, limits=limits,
+                                         progress=say)
         else:
             from .schedule import ScheduleOptions
 
@@ -275,16 +359,35 @@ def main_optimize(args) -> int:
             opt = ScheduleOptions(horizon=args.horizon, segments=args.segments,
                                   intervals=args.intervals, substeps=sub,
                                   actuators=args.actuators, effort_weight=args.effort_weight)
-            report = schedule_report(scn, options=opt, verify=verify, out_dir=out)
-            path = out / "schedule.json"
+            out.mkdir(parents=True, exist_ok=True)
+            report = schedule_report(scn, options=opt, verify=verify, out_dir=out,
+                                     limits=limits, progress=say)
     except (ScenarioError, ComponentError) as exc:
-        print(f"rotorcosim optimize: error: {exc}", file=sys.stderr)
+        msg = " ".join(str(exc).split())  # one line
+        print(f"rotorcosim optimize: error: {msg}", file=sys.stderr)
         return 2
     _write_json(path, report)
-    print(f"{scn.name}: {cmd} optimized in {report['optimizer']['wall_time_s']:.1f} s; "
-          f"results in {out}")
+    print(f"{scn.name}: {cmd} optimized in {report['optimizer']['wall_time_s']:.1f} s "
+          f"({report['wall_time_s']:.1f} s in all); results in {out}")
     if "verification" in report:
         v = report["verification"]
         print(f"  co-simulation: recovered={v['recovered']} last contact {v['last_contact_s']} s")
         return 0 if v["recovered"] else 1
     return 0
+
+
+def _limits(scn, max_whirl: float | None):
+    """ActuationLimits of the scenario's TDB and rotor, with an optional whirl bound."""
+    if max_whirl is None:
+        return None
+    from .actuation_plant import ActuationLimits
+    from .roles import RoleError, scenario_roles
+    from .roles import _values as values
+
+    if not (math.isfinite(max_whirl) and max_whirl > 0):
+        raise RoleError(f"--max-whirl-amplitude: expected a finite value > 0 m, found "
+                        f"{max_whirl}")
+    roles = scenario_roles(scn)
+    t, r = values(scn, roles.tdb), values(scn, roles.rotor)
+    return ActuationLimits(stroke=max_whirl, actuator_force=t["actuator_force_limit"],
+                           gravity=r["gravity"])

@@ -361,7 +361,7 @@ def problem_from_scenario(scenario: ScenarioLike = "fig9", *, variant: Variant =
     else:
         p0 = table1_problem(**base)
         lin = synchronous_amb(p0, model="linear", pole_model=pole, values=a,
-                              controller=identified.at)
+                              controller=identified)
         wn, xi = _equivalent_pd(lin.dynamic_stiffness, r["mass"], r["speed"])
         p = p0.with_(omega_n=wn, xi=xi)
     contact = TDBContact(stiffness=contact_stiffness(t),
@@ -373,8 +373,8 @@ def problem_from_scenario(scenario: ScenarioLike = "fig9", *, variant: Variant =
         stroke=t["actuator_stroke"], actuator_force=t["actuator_force_limit"],
         gravity=r["gravity"])
     return actuation_problem(p, variant=variant, amb_model=amb_model, pole_model=pole,
-                             amb_values=a, controller=None if identified is None
-                             else identified.at, tdb_parameters=t, contact=contact,
+                             amb_values=a, controller=identified, tdb_parameters=t,
+                             contact=contact,
                              limits=lim, unbalance_phase=r["unbalance_phase"])
 
 

@@ -491,7 +491,7 @@ class ScheduleResult:
 
 def optimize_schedule(ap: ActuationProblem, *, decision_time: float = 0.15,
                       options: ScheduleOptions = ScheduleOptions(),
-                      initial: Actuation | None = None) -> ScheduleResult:
+                      initial: Actuation | None = None, progress=None) -> ScheduleResult:
     """Optimal start, ramp and segment actuation from the trapped rub (multiple shooting).
 
     Parameters
@@ -502,6 +502,8 @@ def optimize_schedule(ap: ActuationProblem, *, decision_time: float = 0.15,
         Absolute time the schedule starts (the scenario's actuation time).
     options:
         :class:`ScheduleOptions`.
+    progress:
+        Optional callable taking one line per stage.
     initial:
         Start guess for every segment; default: the least-effort steady
         actuation of :func:`~.actuation.optimize_actuation` (a second start is
@@ -517,7 +519,9 @@ def optimize_schedule(ap: ActuationProblem, *, decision_time: float = 0.15,
     """
     t_all = time.perf_counter()
     opt = options
+    say = progress or (lambda _line: None)
     p, lim = ap.problem, ap.limits
+    say("schedule: reduced rotating-frame model and its trapped rub")
     model = reduced_model(ap)
     x0 = trapped_state(model)
     sc = model.scale
@@ -576,6 +580,7 @@ def optimize_schedule(ap: ActuationProblem, *, decision_time: float = 0.15,
     solver = ca.nlpsol("schedule", "ipopt", {"x": z, "f": J, "g": ca.vertcat(*g)}, ipopt)
     # starts: steady optimum, Fig. 9 actuation
     if initial is None:
+        say("schedule: steady least-effort actuation (first start)")
         steady = optimize_actuation(ap, actuators=opt.actuators).actuation
     else:
         steady = initial
@@ -593,9 +598,11 @@ def optimize_schedule(ap: ActuationProblem, *, decision_time: float = 0.15,
         xs0 = _initial_states(shoot, model, x0, sched0, N, dt)
         z0 = np.concatenate([np.tile(a0, K), [0.0, 2 * opt.min_ramp / T],
                              (xs0 / sc[:, None]).T.reshape(-1), s_guess])
+        say(f"schedule: IPOPT from the {name}")
         t0 = time.perf_counter()
         sol = solver(x0=z0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         st = solver.stats()
+        say(f"schedule: {st['return_status']} after {st['iter_count']} iterations")
         starts.append(ScheduleStart(name, str(st["return_status"]), bool(st["success"]),
                                     int(st["iter_count"]), time.perf_counter() - t0,
                                     float(sol["f"])))
