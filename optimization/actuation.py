@@ -409,8 +409,14 @@ def optimize_actuation(ap: ActuationProblem, *, actuators: Actuators = "tdb",
             if ok:
                 results.append((z, float(sol["f"])))
         if not results:
+            status = [s.return_status for s in stats[-len(seeds):]]
+            if all(st == "Infeasible_Problem_Detected" for st in status):
+                raise ComponentError(
+                    f"optimize_actuation ({actuators}): infeasible: no actuation within the "
+                    f"bounds (whirl amplitude <= {eps_max:.4g} m, counter-force <= "
+                    f"{f_max:.4g} N) leaves no trapped rub ({len(status)} starts)")
             raise ComponentError(f"optimize_actuation ({actuators}): no start converged; "
-                                 f"statuses {[s.return_status for s in stats[-len(seeds):]]}")
+                                 f"statuses {status}")
         z_best, f_best = min(results, key=lambda r: r[1])
         best = (z_best, f_best)
         act = Actuation.from_vector(np.concatenate([z_best[:2] * eps_max, z_best[2:4] * f_max])
