@@ -20,6 +20,14 @@ pole circuit, active TDB), measured in one run:
    for the counter-force (150, 300, 500 N).
 3. ``optimize_schedule`` (20 ms horizon, 4 segments, 40 shooting intervals)
    and the co-simulation of the exported schedule.
+4. ``--commands``: ``rotorcosim optimize trapped-mode`` and ``optimize schedule``
+   with their full default settings on fig9, on fig9 with the AMB split into
+   ``builtin:amb_controller`` + ``builtin:amb_actuator``
+   (tests/optimization/scenarios/fig9_split.toml) and on fig9 with the
+   controller replaced by a user PID FMU made with PythonFMU
+   (tests/optimization/third_party; needs ``pythonfmu``): exit status, wall and
+   CPU time of the optimizer and of the whole command, ``verification.recovered``.
+   ``--only-commands`` runs this part alone.
 
 Files in ``--out``: ``sweep_tdb.csv`` (and ``sweep_amb.csv``; one row per grid
 point: amplitude, phase, predicted, co-simulated), ``sweep_tdb_linear.csv``,
@@ -95,9 +103,16 @@ def main() -> int:
     ap_.add_argument("--engine", choices=("sweep", "loop"), default="sweep")
     ap_.add_argument("--workers", type=int, default=0)
     ap_.add_argument("--skip-schedule", action="store_true")
+    ap_.add_argument("--commands", action="store_true",
+                     help="also run both optimize commands on the three scenarios (part 4)")
+    ap_.add_argument("--only-commands", action="store_true", help="run part 4 alone")
     args = ap_.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    if args.only_commands:
+        report = {"commands": _commands(out)}
+        _write(out, report)
+        return 0
 
     from rotorcosim.optimization.actuation import optimize_actuation
     from rotorcosim.optimization.verify import problem_from_scenario, verify_actuation
@@ -180,12 +195,61 @@ def main() -> int:
                                           "iterations": st.iterations,
                                           "wall_time_s": st.wall_time_s} for st in r.starts],
                               "verification": v.as_dict()}
+    if args.commands:
+        report["commands"] = _commands(out)
+    _write(out, report)
+    return 0
+
+
+def _write(out: Path, report: dict) -> None:
     from rotorcosim.cosim.results import atomic_write
 
     with atomic_write(out / "bench_optimize.json") as fh:
         json.dump(report, fh, indent=2, default=float)
     print(f"\nwritten: {out / 'bench_optimize.json'}")
-    return 0
+
+
+def _commands(out: Path) -> list[dict]:
+    """Part 4: both commands, full settings, on the three scenarios (wall and CPU times)."""
+    import resource
+    import subprocess
+    import sys
+
+    root = Path(__file__).resolve().parents[1]
+    sys.path.insert(0, str(root / "tests" / "optimization" / "third_party"))
+    from build import fig9_user_pid
+
+    print("\n4. rotorcosim optimize, full settings, on the three scenarios")
+    scenarios = {"fig9": "fig9",
+                 "fig9_split": str(root / "tests/optimization/scenarios/fig9_split.toml"),
+                 "fig9_user_pid": str(fig9_user_pid(out / "user_pid"))}
+    exe = Path(sys.executable).with_name("rotorcosim")
+    rows = []
+    for name, scn in scenarios.items():
+        for cmd in ("trapped-mode", "schedule"):
+            folder = out / f"{name}-{cmd}"
+            before = resource.getrusage(resource.RUSAGE_CHILDREN)
+            t0 = time.perf_counter()
+            proc = subprocess.run([str(exe), "optimize", cmd, scn, "--out", str(folder),
+                                   "--quiet"], capture_output=True, text=True)
+            wall = time.perf_counter() - t0
+            after = resource.getrusage(resource.RUSAGE_CHILDREN)
+            cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+            rep = folder / ("optimization.json" if cmd == "trapped-mode" else "schedule.json")
+            r = json.loads(rep.read_text()) if rep.is_file() else {}
+            row = {"scenario": name, "command": cmd, "exit": proc.returncode,
+                   "wall_time_s": wall, "cpu_time_s": cpu,
+                   "optimizer_wall_time_s": r.get("optimizer", {}).get("wall_time_s"),
+                   "recovered": r.get("verification", {}).get("recovered"),
+                   "last_contact_s": r.get("verification", {}).get("last_contact_s"),
+                   "load_average": os.getloadavg()[0],
+                   "error": proc.stderr.strip().splitlines()[-1] if proc.returncode else None}
+            rows.append(row)
+            opt_s = row["optimizer_wall_time_s"]
+            print(f"  {name:<14} {cmd:<13} exit {proc.returncode}  wall {wall:6.1f} s  "
+                  f"cpu {cpu:6.1f} s  optimizer {opt_s if opt_s is None else round(opt_s, 1)} s"
+                  f"  recovered={row['recovered']}  (load {row['load_average']:.1f})")
+    return rows
 
 
 if __name__ == "__main__":

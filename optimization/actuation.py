@@ -88,12 +88,10 @@ Example
 
 from __future__ import annotations
 
-import cmath
-import functools
 import math
 import time
-from dataclasses import dataclass, field
-from typing import Literal, Mapping
+from dataclasses import dataclass
+from typing import Literal
 
 import casadi as ca
 import numpy as np
@@ -107,9 +105,9 @@ from .actuation_balance import (ActuationAssessment, ActuationProblem, RubEquili
                                 bounce_threshold, contact_free_orbit, effective_unbalance,
                                 passive_rub_force, rub_balance_function, tangential_deficit)
 from .actuation_command import Actuation
-from .actuation_plant import (ActuationLimits, AMBModel, PoleModel, SynchronousAMB, TDBDrive,
-                              _c, _cmul, _cx, _wrap, synchronous_amb, tdb_drive)
-from .problem import ContactProblem, TDBContact, table1_contact, table1_problem
+# _cx is imported from here by .schedule
+from .actuation_plant import (ActuationLimits, AMBModel, SynchronousAMB, TDBDrive, _c,  # noqa: F401
+                              _cmul, _cx, _wrap, synchronous_amb, tdb_drive)
 
 Actuators = Literal["tdb", "amb", "both"]
 __all__ = ["Variant", "AMBModel", "Actuators", "SynchronousAMB", "TDBDrive", "ActuationLimits",
@@ -145,7 +143,11 @@ def predict_recovery(amplitude: float, phase: float, *, counter_force: float = 0
     >>> predict_recovery(0.0, 0.0)
     False
     """
-    ap = problem if problem is not None else fig9_actuation_problem()
+    if problem is None:
+        from .roles import fig9_actuation_problem
+
+        problem = fig9_actuation_problem()
+    ap = problem
     return assess_actuation(ap, Actuation(amplitude, phase, counter_force, counter_phase),
                             angles=angles).recovers
 

@@ -16,7 +16,6 @@ Example
 
 from __future__ import annotations
 
-import cmath
 import math
 from dataclasses import dataclass
 from typing import Literal, Mapping

@@ -22,7 +22,7 @@ Example
 -------
 >>> from rotorcosim.optimization.roles import scenario_roles
 >>> ident = identify_scenario_controller(scenario_roles("fig9_split_blackbox.toml"),
-...                                      speed=1000.0)             # doctest: +SKIP
+...                                      speed=1000.0, gap=8e-4)    # doctest: +SKIP
 >>> round(abs(ident.at(1000.0)))                                 # doctest: +SKIP
 16608
 """
@@ -162,7 +162,7 @@ def frequency_response(fmu: str | Path, *, inputs: tuple[str, str], outputs: tup
     return np.array(out), worst_res, worst_cr
 
 
-def identify_scenario_controller(roles, *, speed: float, spread: float = 0.02,
+def identify_scenario_controller(roles, *, speed: float, gap: float, spread: float = 0.02,
                                  amplitude: float | None = None, tolerance: float = 0.05,
                                  progress: Callable[[str], None] | None = None
                                  ) -> IdentifiedController:
@@ -175,13 +175,13 @@ def identify_scenario_controller(roles, *, speed: float, spread: float = 0.02,
     speed:
         Omega (rad/s); the response is measured at ``Omega (1 - spread)``, Omega,
         ``Omega (1 + spread)``.
+    gap:
+        The AMB's radial gap (m).
     amplitude:
-        Orbit radius of the probe (m); default 2 % of the AMB gap (linear range).
+        Orbit radius of the probe (m); default 2 % of ``gap`` (linear range).
     tolerance:
         Largest accepted fit residual and counter-rotating ratio.
     """
-    from .roles import fmu_path
-
     scn = roles.scenario
     comp, ports = roles.controller, roles.ports
     spec = scn.components[comp]
@@ -192,8 +192,8 @@ def identify_scenario_controller(roles, *, speed: float, spread: float = 0.02,
         build, model = split_build_options(spec.build)
         path = resolve_builtin_fmu(spec.builtin, **{**build, **model})
     else:
-        path = fmu_path(roles, comp)
-    a = amplitude if amplitude is not None else 0.02 * _gap(roles)
+        path = _fmu_path(scn, comp)
+    a = amplitude if amplitude is not None else 0.02 * gap
     omegas = np.array([speed * (1.0 - spread), speed, speed * (1.0 + spread)])
     if progress:
         progress(f"identify {comp}: frequency response of {Path(path).name} at "
@@ -213,8 +213,11 @@ def identify_scenario_controller(roles, *, speed: float, spread: float = 0.02,
                                 time.perf_counter() - t0)
 
 
-def _gap(roles) -> float:
-    from .roles import amb_values
-
-    vals, _ = amb_values(roles)
-    return float(vals["actuator.gap"])
+def _fmu_path(scn, comp: str) -> Path:
+    """The FMU file of component ``comp`` (relative paths against the scenario's folder)."""
+    p = Path(scn.components[comp].fmu)
+    if not p.is_absolute() and scn.base_dir is not None:
+        p = Path(scn.base_dir) / p
+    if not p.is_file():
+        raise IdentificationError(f"{scn.origin}: components.{comp}.fmu: no FMU file at {p}")
+    return p

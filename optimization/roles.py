@@ -46,7 +46,6 @@ import functools
 import math
 import tomllib
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, Literal, Mapping
 
 from ..models.component import ComponentError
@@ -349,7 +348,8 @@ def problem_from_scenario(scenario: ScenarioLike = "fig9", *, variant: Variant =
     if roles.controller_source == "identified":
         from .identify import identify_scenario_controller
 
-        identified = identify_scenario_controller(roles, speed=r["speed"], progress=progress)
+        identified = identify_scenario_controller(roles, speed=r["speed"], gap=a["actuator.gap"],
+                                                  progress=progress)
         a["controller.max_control_current"] = float(
             roles.options.get("max_control_current", math.inf))
     base = dict(m_r=r["mass"], e=r["unbalance_eccentricity"], speed=r["speed"], g=r["gravity"],
@@ -388,14 +388,3 @@ def fig9_actuation_problem(amb_model: AMBModel = "describing-function") -> Actua
     'describing-function'
     """
     return problem_from_scenario("fig9", amb_model=amb_model)
-
-
-def fmu_path(roles: ScenarioRoles, comp: str) -> Path:
-    """The FMU file of component ``comp`` (relative paths against the scenario's folder)."""
-    scn = roles.scenario
-    p = Path(scn.components[comp].fmu)
-    if not p.is_absolute() and scn.base_dir is not None:
-        p = Path(scn.base_dir) / p
-    if not p.is_file():
-        raise _err(scn, "controller", f"components.{comp}.fmu: no FMU file at {p}")
-    return p
