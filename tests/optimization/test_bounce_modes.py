@@ -197,7 +197,10 @@ def test_modes_figure_draws_every_mode(dry):
     from rotorcosim.studies.plots_modes import bounce_xy_figure, modes_uv_figure
     from rotorcosim.optimization.rub_modes import solve_rub_modes
 
-    fig = modes_uv_figure(P_DRY, rub=[solve_rub_modes(P_DRY)], bounce=dry)
+    # mu = 0.2: eq 52 closed by the mount has no rub (the two merge and vanish); the rigid
+    # closure still has C1 and C2
+    fig = modes_uv_figure(P_DRY, rub=[solve_rub_modes(P_DRY, variant="paper-eq52-rigid")],
+                          bounce=dry)
     labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
     for name in ("A", "B1", "B2", "B3", "B4", "C1", "C2"):
         assert any(lbl.startswith(name) for lbl in labels), name
