@@ -297,6 +297,7 @@ def tdb_drive(problem: ContactProblem, *, prescribed: bool = False,
     -------
     >>> from rotorcosim.optimization.problem import table1_problem
     >>> d = tdb_drive(table1_problem())
+    >>> import cmath
     >>> round(abs(d.coupling_gain), 4), round(math.degrees(cmath.phase(d.coupling_gain)), 2)
     (0.9889, -12.11)
     """

@@ -79,7 +79,7 @@ def first_order_lag_response(bandwidth: float, omega: float) -> complex:
 
     Example
     -------
-    >>> abs(first_order_lag_response(100.0, 100.0)) ** 2
+    >>> round(abs(first_order_lag_response(100.0, 100.0)) ** 2, 12)
     0.5
     """
     if bandwidth == float("inf"):

@@ -92,8 +92,8 @@ def mount_frequency_response(omega: float, *, k_b: float, c_b: float, m_b: float
     Example
     -------
     >>> H, T = mount_frequency_response(0.0, k_b=1e7, c_b=100.0, m_b=1.0)
-    >>> round(H.real * 1e7, 12), T
-    (1.0, (1+0j))
+    >>> round(H.real * 1e7, 12), round(T.real, 12), round(abs(T.imag), 12)
+    (1.0, 1.0, 0.0)
     """
     s = 1j * omega
     z_mount = -mount_force(k_b, c_b, 1.0, s)  # mount dynamic stiffness k_b + i c_b omega
