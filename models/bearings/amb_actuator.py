@@ -44,6 +44,7 @@ from ..component import Component, ComponentBuilder
 from ..table1 import Table1Section
 from .amb_magnetics import (AMBLinearization, AMBMagnetics, PoleModel, _check_model, amb_force,
                             amb_linearization, pair_currents)
+from .linear import first_order_lag_rate
 from .smooth import smooth_clamp
 
 __all__ = ["amb_actuator", "actuator_linearization"]
@@ -122,7 +123,7 @@ def amb_actuator(name: str = "amb_actuator", *, pole_model: PoleModel = "coupled
     width = 1e-4 * i_max
     demand = pair_currents(i0, ix_ref, iy_ref)
     for s, d in zip(states, demand):
-        b.der(s, power * (w_a * (smooth_clamp(d, 0.0, i_max, width=width) - i0 - s))
+        b.der(s, power * first_order_lag_rate(w_a, smooth_clamp(d, 0.0, i_max, width=width) - i0, s)
               - (1.0 - power) * (i0 + s) / tau)
     coil = [i0 + s for s in states]
     mag = AMBMagnetics(gap=gap, pole_area=area, turns=turns, pole_half_angle=alpha,
