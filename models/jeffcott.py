@@ -11,9 +11,9 @@ The steady unbalance response is the classic
 
 from __future__ import annotations
 
-from .bearings.linear import spring_damper_force
+import casadi as ca
+
 from .component import Component, ComponentBuilder
-from .rotor.elements import unbalance_force
 
 __all__ = ["jeffcott"]
 
@@ -45,11 +45,11 @@ def jeffcott(name: str = "jeffcott") -> Component:
     vx = b.state("x_vel", unit="m/s", description="velocity, x", nominal=1e-2)
     vy = b.state("y_vel", unit="m/s", description="velocity, y", nominal=1e-2)
     ang = speed * b.time + beta
-    fux, fuy = unbalance_force(m * e, speed, ang)
+    fu = m * e * speed**2
     b.der(x, vx)
     b.der(y, vy)
-    b.der(vx, (fux + fx + spring_damper_force(k, c, x, vx)) / m)
-    b.der(vy, (fuy + fy + spring_damper_force(k, c, y, vy)) / m)
+    b.der(vx, (fu * ca.cos(ang) + fx - c * vx - k * x) / m)
+    b.der(vy, (fu * ca.sin(ang) + fy - c * vy - k * y) / m)
     b.output("x", x, unit="m", description="displacement, x")
     b.output("y", y, unit="m", description="displacement, y")
     b.output("vx", vx, unit="m/s", description="velocity, x")
