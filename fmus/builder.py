@@ -36,7 +36,9 @@ from .model_description import model_description_xml
 __all__ = ["build_fmu", "BuildInfo", "BuildError", "cache_dir", "last_build_info"]
 
 _C_DIR = Path(__file__).parent / "c"
-_WRAPPER = "fmi2_wrapper.c"
+#: the shared wrapper: FMI API, then the numerics and the instance registry
+_WRAPPER_C = ("fmi2_wrapper.c", "rc_model.c", "rc_access.c", "rc_registry.c")
+_WRAPPER_H = ("rc_model.h", "rc_registry.h")
 _FMI_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
 _CFLAGS = ("-O2", "-fPIC", "-shared", "-std=c99", "-fvisibility=hidden", "-Wall",
            "-Wno-unused-function", "-Wno-unused-variable", "-Wno-unused-but-set-variable")
@@ -131,8 +133,8 @@ def build_fmu(
         raise BuildError(f"{component.name}: max_step must be > 0, found {max_step}")
     t_start = time.perf_counter()
     mid = model_identifier(component)
-    sources = [_WRAPPER, "model_casadi.c"]
-    wrapper = (_C_DIR / _WRAPPER).read_text()
+    sources = [*_WRAPPER_C, "model_casadi.c"]
+    wrapper = {name: (_C_DIR / name).read_text() for name in (*_WRAPPER_C, *_WRAPPER_H)}
     hdr_dir = _fmi_header_dir()
     headers = {h: (hdr_dir / h).read_text() for h in _FMI_HEADERS}
 
@@ -150,8 +152,8 @@ def build_fmu(
         raise BuildError(f"{component.name}: code generation failed: {exc}") from exc
     cc = _compiler()
     h = hashlib.sha256()
-    for part in (code.casadi_c, code.casadi_h, code.config_h, md, wrapper, *headers.values(),
-                 cc, " ".join(_CFLAGS), sys.platform):
+    for part in (code.casadi_c, code.casadi_h, code.config_h, md, *wrapper.values(),
+                 *headers.values(), cc, " ".join(_CFLAGS), sys.platform):
         h.update(part.encode())
         h.update(b"\0")
     key = h.hexdigest()
@@ -190,7 +192,8 @@ def _compile_and_zip(component, target: Path, mid, code, md, wrapper, headers, c
         root = Path(tmp)
         src = root / "sources"
         src.mkdir()
-        (src / _WRAPPER).write_text(wrapper)
+        for name, text in wrapper.items():
+            (src / name).write_text(text)
         (src / "model_casadi.c").write_text(code.casadi_c)
         (src / "model_casadi.h").write_text(code.casadi_h)
         (src / "model_config.h").write_text(code.config_h)
@@ -200,8 +203,8 @@ def _compile_and_zip(component, target: Path, mid, code, md, wrapper, headers, c
         bindir = root / "binaries" / "linux64"
         bindir.mkdir(parents=True)
         so = bindir / f"{mid}.so"
-        cmd = [cc, *_CFLAGS, "-I", str(src), "-o", str(so), str(src / _WRAPPER),
-               str(src / "model_casadi.c"), "-lm"]
+        cmd = [cc, *_CFLAGS, "-I", str(src), "-o", str(so),
+               *(str(src / name) for name in _WRAPPER_C), str(src / "model_casadi.c"), "-lm"]
         proc = subprocess.run(cmd, capture_output=True, text=True)
         if proc.returncode != 0:
             raise BuildError(f"{component.name}: C compilation failed ({' '.join(cmd[:1])}):\n"

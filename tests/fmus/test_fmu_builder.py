@@ -48,7 +48,7 @@ def test_model_description_contents(jeffcott_fmu):
     assert all(u.dependencies == [] for u in md.outputs)  # no direct feedthrough
     with zipfile.ZipFile(jeffcott_fmu) as z:
         names = set(z.namelist())
-    assert {"sources/fmi2_wrapper.c", "sources/model_casadi.c", "sources/model_config.h",
+    assert {"sources/fmi2_wrapper.c", "sources/rc_model.c", "sources/model_casadi.c", "sources/model_config.h",
             "sources/fmi2Functions.h", "binaries/linux64/jeffcott.so"} <= names
 
 

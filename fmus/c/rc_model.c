@@ -1,0 +1,210 @@
+/*
+ * Output evaluation, integrators and the clocked discrete update of a
+ * rotorcosim component (see rc_model.h). The FMI wrappers call these and turn
+ * a nonzero return into an FMI error carrying m->msg.
+ */
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "rc_model.h"
+
+static int set_msg(Model *m, const char *fmt, ...) {
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(m->msg, sizeof m->msg, fmt, ap);
+    va_end(ap);
+    return -1;
+}
+
+const char *rc_vr_name(unsigned vr) {
+    return vr < N_REAL_VR ? REAL_NAMES[vr] : "?";
+}
+
+void rc_set_defaults(Model *m) {
+    int i;
+    memset(&m->d, 0, sizeof m->d);
+    for (i = 0; i < N_P; i++) m->d.p[i] = P_START[i];
+    for (i = 0; i < N_U; i++) m->d.u[i] = U_START[i];
+    for (i = 0; i < N_X; i++) m->d.x[i] = X_START[i];
+    for (i = 0; i < N_XD; i++) m->d.xd[i] = XD_START[i];
+    m->d.n_substeps = N_SUBSTEPS_DEFAULT;
+    m->d.mode = MODE_INSTANTIATED;
+    m->y_valid = 0;
+}
+
+int rc_outputs(Model *m) {
+    double t = m->d.t;
+    if (m->y_valid) return 0;
+    m->arg[0] = &t;
+    m->arg[1] = m->d.x;
+    m->arg[2] = m->d.xd;
+    m->arg[3] = m->d.u;
+    m->arg[4] = m->d.p;
+    m->res[0] = m->y;
+    if (RC_OUT(m->arg, m->res, m->iw, m->w, 0)) return set_msg(m, "output evaluation failed at t=%g", t);
+    m->y_valid = 1;
+    return 0;
+}
+
+static void stage_inputs(Model *m, double tau) {
+    int i;
+    for (i = 0; i < N_U; i++) m->ustage[i] = m->d.u[i] + m->d.du[i] * tau;
+}
+
+static int all_finite(const double *v, int n) {
+    int i;
+    for (i = 0; i < n; i++)
+        if (!isfinite(v[i])) return 0;
+    return 1;
+}
+
+#if RC_IMPLICIT
+/* LU with partial pivoting on a column-major n x n matrix; 0 on success */
+static int lu_solve(double *A, double *b, int *piv, int n) {
+    int i, j, k;
+    for (k = 0; k < n; k++) {
+        int p = k;
+        double amax = fabs(A[k + k * n]);
+        for (i = k + 1; i < n; i++)
+            if (fabs(A[i + k * n]) > amax) { amax = fabs(A[i + k * n]); p = i; }
+        if (amax == 0.0 || !isfinite(amax)) return -1;
+        piv[k] = p;
+        if (p != k) {
+            for (j = 0; j < n; j++) { double tmp = A[k + j * n]; A[k + j * n] = A[p + j * n]; A[p + j * n] = tmp; }
+            { double tmp = b[k]; b[k] = b[p]; b[p] = tmp; }
+        }
+        for (i = k + 1; i < n; i++) {
+            double l = A[i + k * n] / A[k + k * n];
+            A[i + k * n] = l;
+            for (j = k + 1; j < n; j++) A[i + j * n] -= l * A[k + j * n];
+            b[i] -= l * b[k];
+        }
+    }
+    for (i = n - 1; i >= 0; i--) {
+        double s = b[i];
+        for (j = i + 1; j < n; j++) s -= A[i + j * n] * b[j];
+        b[i] = s / A[i + i * n];
+    }
+    return 0;
+}
+
+/* One Newton-solved implicit substep from t to t + h. */
+static int substep(Model *m, double t, double h, double t0) {
+    int it, i;
+    double hh = h, err = 0.0;
+    stage_inputs(m, t - t0);
+    memcpy(m->xnew, m->d.x, sizeof(double) * N_X);
+    for (it = 0; it < RC_NEWTON_MAX_ITER; it++) {
+        m->arg[0] = &t; m->arg[1] = m->d.x; m->arg[2] = m->xnew;
+        m->arg[3] = m->d.xd; m->arg[4] = m->ustage; m->arg[5] = m->d.du;
+        m->arg[6] = m->d.p; m->arg[7] = &hh;
+        m->res[0] = m->rhs;
+        if (RC_RES(m->arg, m->res, m->iw, m->w, 0)) return set_msg(m, "residual evaluation failed at t=%g", t);
+        m->res[0] = m->jac;
+        if (RC_JAC(m->arg, m->res, m->iw, m->w, 0)) return set_msg(m, "Jacobian evaluation failed at t=%g", t);
+        if (lu_solve(m->jac, m->rhs, m->piv, N_X))
+            return set_msg(m, "implicit step: singular Newton matrix at t=%g", t);
+        err = 0.0;
+        for (i = 0; i < N_X; i++) {
+            double e;
+            m->xnew[i] -= m->rhs[i];
+            e = fabs(m->rhs[i]) / (RC_NEWTON_ATOL * X_NOMINAL[i] + RC_NEWTON_RTOL * fabs(m->xnew[i]));
+            if (!(e <= err)) err = e; /* also catches NaN */
+        }
+        if (err <= 1.0) {
+            memcpy(m->d.x, m->xnew, sizeof(double) * N_X);
+            return 0;
+        }
+    }
+    return set_msg(m, "implicit step: Newton did not converge in %d iterations at t=%g "
+                      "(scaled correction %g); reduce the step or increase n_substeps",
+                   RC_NEWTON_MAX_ITER, t, err);
+}
+#else
+/* One explicit substep from t to t + h (inputs extrapolated from t0). */
+static int substep(Model *m, double t, double h, double t0) {
+    double hh = h, tt = t;
+    double xnew[PAD(N_X)];
+    stage_inputs(m, t - t0);
+    m->arg[0] = &tt; m->arg[1] = m->d.x; m->arg[2] = m->d.xd;
+    m->arg[3] = m->ustage; m->arg[4] = m->d.du; m->arg[5] = m->d.p;
+    m->arg[6] = &hh;
+    m->res[0] = xnew;
+    if (RC_STEP(m->arg, m->res, m->iw, m->w, 0)) return set_msg(m, "step evaluation failed at t=%g", t);
+    memcpy(m->d.x, xnew, sizeof(double) * N_X);
+    return 0;
+}
+#endif
+
+static int integrate(Model *m, double ta, double tb, double t0, double hmax) {
+    double len = tb - ta, h;
+    long n, i;
+    if (N_X == 0 || len <= 0.0) return 0;
+    n = (long)ceil(len / hmax - 1e-9);
+    if (n < 1) n = 1;
+    h = len / (double)n;
+    for (i = 0; i < n; i++)
+        if (substep(m, ta + (double)i * h, h, t0)) return -1;
+    return 0;
+}
+
+#if HAS_CLOCK
+static double sample_period(const Model *m) { return m->d.p[CLOCK_PARAM]; }
+
+static void discrete_update(Model *m, double t, double t0) {
+    double xdn[PAD(N_XD)];
+    stage_inputs(m, t - t0);
+    m->arg[0] = &t; m->arg[1] = m->d.x; m->arg[2] = m->d.xd;
+    m->arg[3] = m->ustage; m->arg[4] = m->d.p;
+    m->res[0] = xdn;
+    RC_UPD(m->arg, m->res, m->iw, m->w, 0);
+    memcpy(m->d.xd, xdn, sizeof(double) * N_XD);
+}
+#endif
+
+int rc_exit_initialization(Model *m) {
+#if HAS_CLOCK
+    double Ts = sample_period(m);
+    if (!(Ts > 0.0) || !isfinite(Ts))
+        return set_msg(m, "sample period %s must be > 0, found %g", REAL_NAMES[VR_P + CLOCK_PARAM], Ts);
+    m->d.next_tick = (long long)ceil(m->d.t / Ts - 1e-9);
+#endif
+    m->y_valid = 0;
+    return 0;
+}
+
+int rc_do_step(Model *m, double t0, double h, const char *api) {
+    double t1 = t0 + h, t = t0, hmax;
+    int i, s = 0;
+    hmax = h / (double)m->d.n_substeps;
+    if (RC_MAX_STEP > 0.0 && hmax > RC_MAX_STEP) hmax = RC_MAX_STEP;
+#if HAS_CLOCK
+    {
+        double Ts = sample_period(m);
+        while (t < t1 && s == 0) {
+            double tk = (double)m->d.next_tick * Ts, seg;
+            if (t >= tk - 1e-9 * Ts) {
+                discrete_update(m, t, t0);
+                m->d.next_tick++;
+                tk = (double)m->d.next_tick * Ts;
+            }
+            seg = tk < t1 - 1e-9 * Ts ? tk : t1;
+            s = integrate(m, t, seg, t0, hmax);
+            t = seg;
+        }
+    }
+#else
+    s = integrate(m, t, t1, t0, hmax);
+#endif
+    if (s) return s;
+    if (!all_finite(m->d.x, N_X))
+        return set_msg(m, "%s: the state became non-finite in [%g, %g]; the step is too large for this model",
+                       api, t0, t1);
+    for (i = 0; i < N_U; i++) m->d.u[i] += m->d.du[i] * h;
+    m->d.t = t1;
+    m->y_valid = 0;
+    return 0;
+}
