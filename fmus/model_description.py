@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from .. import __version__
 from ..models.component import Component
 
+from .structure import output_dependencies
 from .units import parse_unit
 
 __all__ = ["model_description_xml", "VariableLayout"]
@@ -128,9 +129,10 @@ def model_description_xml(component: Component, *, guid: str, model_identifier: 
             d["nominal"] = _fmt(nominal)
         return d
 
+    param_index = []
     for k, q in enumerate(c.parameters):
-        var(q.name, lay.vr_p + k, "parameter", "tunable" if q.tunable else "fixed", "exact",
-            q.description, real(q.unit, q.value, *q.bounds))
+        param_index.append(var(q.name, lay.vr_p + k, "parameter", "tunable" if q.tunable else "fixed", "exact",
+            q.description, real(q.unit, q.value, *q.bounds)))
     input_index = []
     for k, i in enumerate(c.inputs):
         input_index.append(var(i.name, lay.vr_u + k, "input", "continuous", None, i.description,
@@ -139,25 +141,42 @@ def model_description_xml(component: Component, *, guid: str, model_identifier: 
     for k, o in enumerate(c.outputs):
         output_index.append(var(o.name, lay.vr_y + k, "output", "continuous", "calculated",
                                 o.description, real(o.unit)))
+    state_index = []
     for k, s in enumerate(c.states):
-        var(s.name, lay.vr_x + k, "local", "continuous", "exact", s.description or "state",
-            real(s.unit, s.start, nominal=s.nominal))
+        state_index.append(var(s.name, lay.vr_x + k, "local", "continuous", "exact", s.description or "state",
+            real(s.unit, s.start, nominal=s.nominal)))
+    dstate_index = []
     for k, s in enumerate(c.discrete_states):
-        var(s.name, lay.vr_xd + k, "local", "discrete", "exact",
-            s.description or "discrete state", real(s.unit, s.start))
+        dstate_index.append(var(s.name, lay.vr_xd + k, "local", "discrete", "exact",
+                                s.description or "discrete state", real(s.unit, s.start)))
     var("n_substeps", 0, "parameter", "fixed", "exact",
         "integrator substeps per communication step", {"start": str(int(n_substeps)), "min": "1"},
         tag="Integer")
 
-    ms = ET.SubElement(root, "ModelStructure")
-    outs = ET.SubElement(ms, "Outputs")
-    for k, o in enumerate(c.outputs):
-        deps = " ".join(str(input_index[j]) for j in o.depends_on)
-        ET.SubElement(outs, "Unknown", {"index": str(output_index[k]), "dependencies": deps})
-    init = ET.SubElement(ms, "InitialUnknowns")
-    for k in range(c.n_y):
-        ET.SubElement(init, "Unknown", {"index": str(output_index[k])})
+    _model_structure(root, c, input_index, output_index,
+                     {"inputs": input_index, "parameters": param_index, "states": state_index,
+                      "discrete_states": dstate_index})
 
     ET.indent(root)
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
 
+
+
+def _model_structure(root, c: Component, input_index, output_index, index_of) -> None:
+    """``Outputs`` (direct feedthrough from inputs) and ``InitialUnknowns``.
+
+    The initial value of an output (``initial="calculated"``) depends on the
+    inputs, parameters and states (all ``initial="exact"``) that appear in its
+    equation; both lists come from the sparsity of ``g``.
+    """
+    deps = output_dependencies(c)
+    ms = ET.SubElement(root, "ModelStructure")
+    outs = ET.SubElement(ms, "Outputs")
+    for k, d in enumerate(deps):
+        listed = " ".join(str(input_index[j]) for j in d.inputs)
+        ET.SubElement(outs, "Unknown", {"index": str(output_index[k]), "dependencies": listed})
+    init = ET.SubElement(ms, "InitialUnknowns")
+    for k, d in enumerate(deps):
+        known = sorted(index_of[kind][j] for kind in index_of for j in getattr(d, kind))
+        ET.SubElement(init, "Unknown", {"index": str(output_index[k]),
+                                        "dependencies": " ".join(map(str, known))})
