@@ -19,7 +19,7 @@ import casadi as ca
 from ..models.component import Component
 from ..models.simulate import rk4_step_function
 
-__all__ = ["GeneratedCode", "generate", "Method", "CodegenError"]
+__all__ = ["GeneratedCode", "generate", "Method", "CodegenError", "output_derivative_function"]
 
 Method = Literal["rk4", "implicit-euler", "trapezoidal"]
 
@@ -54,6 +54,25 @@ def _implicit_functions(c: Component, theta: float):
     names = ["t", "x0", "x1", "xd", "u", "du", "p", "h"]
     return (ca.Function("implicit_res", args, [r], names, ["r"]),
             ca.Function("implicit_jac", args, [J], names, ["J"]))
+
+
+def output_derivative_function(c: Component) -> ca.Function:
+    """``dy = dout(t, x, xd, u, du, p)``: the exact time derivative of the outputs.
+
+    Along the trajectory ``der(x) = f`` with inputs moving at ``du`` and discrete
+    states held between clock ticks: ``dy/dt = dg/dt + dg/dx f + dg/du du``.
+    """
+    t, x, xd, u, p = c.symbols()
+    S = ca.SX if c.sym == "SX" else ca.MX
+    du = S.sym("du", c.n_u)
+    y = c.g(t, x, xd, u, p)
+    dy = ca.jtimes(y, t, S.ones(1, 1))
+    if c.n_x:
+        dy = dy + ca.jtimes(y, x, c.f(t, x, xd, u, p))
+    if c.n_u:
+        dy = dy + ca.jtimes(y, u, du)
+    return ca.Function(f"{c.name}_dout", [t, x, xd, u, du, p], [dy],
+                       ["t", "x", "xd", "u", "du", "p"], ["dy"])
 
 
 def _c_array(values, ctype="double"):
@@ -93,6 +112,7 @@ def generate(component: Component, *, guid: str, method: Method = "rk4",
                          f"found {method!r}")
     funcs["out"] = c.g
     funcs["upd"] = c.h
+    funcs["dout"] = output_derivative_function(c)
     cg = ca.CodeGenerator("model_casadi.c", {"with_header": False, "casadi_int": "long long int",
                                                "casadi_real": "double", "verbose": False})
     sz = {"arg": 0, "res": 0, "iw": 0, "w": 0}
@@ -138,6 +158,7 @@ def generate(component: Component, *, guid: str, method: Method = "rk4",
 #define RC_SZ_W {sz["w"]}
 #define RC_OUT {mid}_out
 #define RC_UPD {mid}_upd
+#define RC_DOUT {mid}_dout
 #define RC_STEP {mid}_step
 #define RC_RES {mid}_res
 #define RC_JAC {mid}_jac

@@ -66,7 +66,7 @@ def model_description_xml(component: Component, *, guid: str, model_identifier: 
         "needsExecutionTool": "false",
         "canHandleVariableCommunicationStepSize": "true",
         "canInterpolateInputs": "true",
-        "maxOutputDerivativeOrder": "0",
+        "maxOutputDerivativeOrder": "1",
         "canRunAsynchronuously": "false",
         "canBeInstantiatedOnlyOncePerProcess": "false",
         "canNotUseMemoryManagementFunctions": "true",

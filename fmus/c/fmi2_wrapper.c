@@ -262,33 +262,19 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
     return fmi2OK;
 }
 
-fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[]) {
-    CHECK(c, "fmi2GetBoolean", ANY_MODE);
-    (void)value;
-    if (nvr == 0) return fmi2OK;
-    return fail(inst, "fmi2GetBoolean: unknown value reference %u (no Boolean variables)", vr ? vr[0] : 0);
-}
-
-fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[]) {
-    CHECK(c, "fmi2SetBoolean", ANY_MODE);
-    (void)value;
-    if (nvr == 0) return fmi2OK;
-    return fail(inst, "fmi2SetBoolean: unknown value reference %u (no Boolean variables)", vr ? vr[0] : 0);
-}
-
-fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[]) {
-    CHECK(c, "fmi2GetString", ANY_MODE);
-    (void)value;
-    if (nvr == 0) return fmi2OK;
-    return fail(inst, "fmi2GetString: unknown value reference %u (no String variables)", vr ? vr[0] : 0);
-}
-
-fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[]) {
-    CHECK(c, "fmi2SetString", ANY_MODE);
-    (void)value;
-    if (nvr == 0) return fmi2OK;
-    return fail(inst, "fmi2SetString: unknown value reference %u (no String variables)", vr ? vr[0] : 0);
-}
+/* No Boolean or String variables: any value reference is unknown. */
+#define NO_VARIABLES(func, type)                                                                  \
+    fmi2Status func(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, type value[]) {   \
+        CHECK(c, #func, ANY_MODE);                                                                \
+        (void)value;                                                                              \
+        if (nvr == 0) return fmi2OK;                                                              \
+        return fail(inst, #func ": unknown value reference %u (no %s variables)", vr ? vr[0] : 0, \
+                    strstr(#func, "Boolean") ? "Boolean" : "String");                             \
+    }
+NO_VARIABLES(fmi2GetBoolean, fmi2Boolean)
+NO_VARIABLES(fmi2SetBoolean, const fmi2Boolean)
+NO_VARIABLES(fmi2GetString, fmi2String)
+NO_VARIABLES(fmi2SetString, const fmi2String)
 
 /* ------------------------------------------------------------------------- */
 /* FMU state: a plain copy of Dyn */
@@ -365,10 +351,15 @@ fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference
 
 fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                         const fmi2Integer order[], fmi2Real value[]) {
-    CHECK(c, "fmi2GetRealOutputDerivatives", ANY_MODE);
-    (void)vr; (void)order; (void)value;
-    if (nvr == 0) return fmi2OK;
-    return fail(inst, "fmi2GetRealOutputDerivatives: not provided (maxOutputDerivativeOrder=0)");
+    int r;
+    CHECK(c, "fmi2GetRealOutputDerivatives", MODE_INITIALIZATION | MODE_STEP_COMPLETE | MODE_TERMINATED);
+    r = rc_get_output_derivatives(&inst->m, "fmi2GetRealOutputDerivatives", vr, nvr, order, value);
+    if (r < 0) return fail(inst, "%s", inst->m.msg);
+    if (r > 0) {
+        log_msg(inst, fmi2Warning, "logStatusWarning", "%s", inst->m.msg);
+        return fmi2Warning;
+    }
+    return fmi2OK;
 }
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,

@@ -50,6 +50,37 @@ int rc_get_reals(Model *m, const char *api, const unsigned vr[], size_t n, doubl
     return 0;
 }
 
+int rc_get_output_derivatives(Model *m, const char *api, const unsigned vr[], size_t n, const int order[],
+                              double value[]) {
+    size_t i;
+    int nonsmooth = 0;
+    double ydot[PAD(N_Y)];
+    if (n == 0) return 0;
+    if (!vr || !order || !value) return set_msg(m, "%s: NULL argument", api);
+    for (i = 0; i < n; i++) {
+        if (vr[i] < VR_Y || vr[i] >= VR_X) return set_msg(m, "%s: value reference %u is not an output", api, vr[i]);
+        if (order[i] != 1)
+            return set_msg(m, "%s: %s: only order 1 is provided (maxOutputDerivativeOrder=1), found %d", api,
+                           rc_vr_name(vr[i]), order[i]);
+    }
+    if (rc_output_derivatives(m, ydot)) {
+        char why[sizeof m->msg];
+        memcpy(why, m->msg, sizeof why);
+        return set_msg(m, "%s: %s", api, why);
+    }
+    for (i = 0; i < n; i++) {
+        value[i] = ydot[vr[i] - VR_Y];
+        if (!isfinite(value[i])) {
+            /* a kink of the equations (e.g. a distance at exactly zero): no derivative exists */
+            value[i] = 0.0;
+            if (!nonsmooth++)
+                set_msg(m, "%s: d(%s)/dt is not defined at t=%g (nonsmooth point of the equations); 0 returned",
+                        api, rc_vr_name(vr[i]), m->d.t);
+        }
+    }
+    return nonsmooth ? 1 : 0;
+}
+
 static int check_set(Model *m, const char *api, const char *restore, unsigned r, double v) {
     int mode = m->d.mode;
     if (r >= N_REAL_VR) return set_msg(m, "%s: unknown value reference %u", api, r);

@@ -49,6 +49,20 @@ int rc_outputs(Model *m) {
     return 0;
 }
 
+int rc_output_derivatives(Model *m, double *ydot) {
+    double t = m->d.t;
+    m->arg[0] = &t;
+    m->arg[1] = m->d.x;
+    m->arg[2] = m->d.xd;
+    m->arg[3] = m->d.u;
+    m->arg[4] = m->d.du;
+    m->arg[5] = m->d.p;
+    m->res[0] = ydot;
+    if (RC_DOUT(m->arg, m->res, m->iw, m->w, 0))
+        return set_msg(m, "output derivative evaluation failed at t=%g", t);
+    return 0;
+}
+
 static void stage_inputs(Model *m, double tau) {
     int i;
     for (i = 0; i < N_U; i++) m->ustage[i] = m->d.u[i] + m->d.du[i] * tau;

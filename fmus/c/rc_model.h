@@ -12,6 +12,7 @@
  *   RC_RES   implicit residual        r  = res(t, x0, x1, xd, u, du, p, h)
  *   RC_JAC   its Jacobian d r / d x1 (dense, column-major)
  *   RC_OUT   outputs                  y  = out(t, x, xd, u, p)
+ *   RC_DOUT  output time derivatives  dy = dout(t, x, xd, u, du, p)
  *   RC_UPD   discrete update          xd = upd(t, x, xd, u, p)   at clock ticks
  *
  * Value references of the Real (Float64) variables: parameters [0, N_P),
@@ -89,6 +90,10 @@ const char *rc_vr_name(unsigned vr);
 /* Make m->y the outputs at the current time and inputs; 0 on success. */
 int rc_outputs(Model *m);
 
+/* dy/dt of every output at the current time, inputs moving at m->d.du
+ * (ydot has N_Y entries); 0 on success. */
+int rc_output_derivatives(Model *m, double *ydot);
+
 /* Checks and clock set-up when initialization ends; 0 on success. */
 int rc_exit_initialization(Model *m);
 
@@ -108,6 +113,12 @@ int rc_get_reals(Model *m, const char *api, const unsigned vr[], size_t n, doubl
  * nothing. Setting an input resets its derivative to zero. */
 int rc_set_reals(Model *m, const char *api, const char *restore, const unsigned vr[], size_t n,
                  const double value[]);
+
+/* First-order output derivatives by value reference: 0 on success, -1 on
+ * error, 1 when some derivative does not exist (nonsmooth point; 0 is
+ * returned for it and m->msg says which). */
+int rc_get_output_derivatives(Model *m, const char *api, const unsigned vr[], size_t n, const int order[],
+                              double value[]);
 
 /* FMU state: copy m->d into *state (allocated when NULL) / back from state. */
 int rc_state_get(Model *m, const char *api, void **state);
