@@ -1,4 +1,4 @@
-"""Build a component into a standalone FMI 2.0 Co-Simulation FMU, cached by content.
+"""Build a component into a standalone FMI 2.0 (or 3.0) Co-Simulation FMU, cached by content.
 
 The ``.fmu`` holds ``modelDescription.xml``, ``sources/`` (the shared wrapper,
 the generated model code and the FMI headers, so other tools can compile it)
@@ -27,19 +27,44 @@ import time
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 from ..models.component import Component
 
 from .codegen import Method, generate, model_identifier
 from .model_description import model_description_xml
+from .model_description3 import build_description_xml, model_description_xml3
 
 __all__ = ["build_fmu", "BuildInfo", "BuildError", "cache_dir", "last_build_info"]
 
 _C_DIR = Path(__file__).parent / "c"
-#: the shared wrapper: FMI API, then the numerics and the instance registry
-_WRAPPER_C = ("fmi2_wrapper.c", "rc_model.c", "rc_access.c", "rc_registry.c")
-_WRAPPER_H = ("rc_model.h", "rc_registry.h")
-_FMI_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
+#: the numerics and the instance registry, shared by both FMI versions
+_SHARED_C = ("rc_model.c", "rc_access.c", "rc_registry.c")
+_SHARED_H = ("rc_model.h", "rc_registry.h")
+
+FmiVersion = Literal[2, 3]
+
+
+@dataclass(frozen=True)
+class _Flavour:
+    """What differs between an FMI 2.0 and an FMI 3.0 build."""
+
+    api_c: tuple[str, ...]
+    api_h: tuple[str, ...]
+    fmi_headers: tuple[str, ...]
+    platform_dir: str
+
+    @property
+    def sources(self) -> list[str]:
+        return [*self.api_c, *_SHARED_C, "model_casadi.c"]
+
+
+_FLAVOURS = {
+    2: _Flavour(("fmi2_wrapper.c",), (), ("fmi2Functions.h", "fmi2FunctionTypes.h",
+                                          "fmi2TypesPlatform.h"), "linux64"),
+    3: _Flavour(("fmi3_wrapper.c", "fmi3_unsupported.c"), ("fmi3_instance.h",),
+                ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h"), "x86_64-linux"),
+}
 _CFLAGS = ("-O2", "-fPIC", "-shared", "-std=c99", "-fvisibility=hidden", "-Wall",
            "-Wno-unused-function", "-Wno-unused-variable", "-Wno-unused-but-set-variable")
 
@@ -73,14 +98,14 @@ def cache_dir() -> Path:
     return Path(base) / "rotorcosim"
 
 
-def _fmi_header_dir() -> Path:
+def _fmi_headers(flavour: _Flavour) -> dict[str, str]:
     import fmpy
 
     d = Path(fmpy.__file__).parent / "c-code"
-    missing = [h for h in _FMI_HEADERS if not (d / h).exists()]
+    missing = [h for h in flavour.fmi_headers if not (d / h).exists()]
     if missing:
-        raise BuildError(f"FMI 2.0 headers {missing} not found in {d} (fmpy installation)")
-    return d
+        raise BuildError(f"FMI headers {missing} not found in {d} (fmpy installation)")
+    return {h: (d / h).read_text() for h in flavour.fmi_headers}
 
 
 def _compiler() -> str:
@@ -104,6 +129,7 @@ def build_fmu(
     max_step: float | None = None,
     default_step: float | None = None,
     use_cache: bool = True,
+    fmi_version: FmiVersion = 2,
 ) -> Path:
     """Build ``component`` into ``<name>.fmu`` and return its path.
 
@@ -124,6 +150,14 @@ def build_fmu(
         Upper bound on the internal step in seconds (0/None: only ``n_substeps``).
     default_step:
         ``DefaultExperiment/@stepSize`` written into the model description.
+    use_cache:
+        Reuse a cached build with the same content key (default).
+    fmi_version:
+        ``2`` (default): FMI 2.0 Co-Simulation, binary in ``binaries/linux64``;
+        ``3``: FMI 3.0 Co-Simulation, binary in ``binaries/x86_64-linux``,
+        input derivatives as ``der(u)`` variables (see
+        :mod:`~rotorcosim.fmus.model_description3`). Both have the same
+        numerics; the version is part of the cache key.
     """
     if not isinstance(component, Component):
         raise BuildError(f"build_fmu: expected a Component, found {type(component).__name__}")
@@ -131,19 +165,28 @@ def build_fmu(
         raise BuildError(f"{component.name}: n_substeps must be >= 1, found {n_substeps}")
     if max_step is not None and not max_step > 0:
         raise BuildError(f"{component.name}: max_step must be > 0, found {max_step}")
+    if fmi_version not in _FLAVOURS:
+        raise BuildError(f"{component.name}: fmi_version must be 2 or 3, found {fmi_version!r}")
     t_start = time.perf_counter()
     mid = model_identifier(component)
-    sources = [*_WRAPPER_C, "model_casadi.c"]
-    wrapper = {name: (_C_DIR / name).read_text() for name in (*_WRAPPER_C, *_WRAPPER_H)}
-    hdr_dir = _fmi_header_dir()
-    headers = {h: (hdr_dir / h).read_text() for h in _FMI_HEADERS}
+    flavour = _FLAVOURS[fmi_version]
+    sources = flavour.sources
+    wrapper = {name: (_C_DIR / name).read_text()
+               for name in (*flavour.api_c, *_SHARED_C, *flavour.api_h, *_SHARED_H)}
+    headers = _fmi_headers(flavour)
+    if fmi_version == 3:
+        headers["buildDescription.xml"] = build_description_xml(mid, sources)
 
     def render(guid):
         code = generate(component, guid=guid, method=method, n_substeps=n_substeps,
                         max_step=max_step or 0.0)
-        md = model_description_xml(component, guid=guid, model_identifier=mid,
-                                   source_files=sources, n_substeps=n_substeps,
-                                   default_step=default_step)
+        if fmi_version == 3:
+            md = model_description_xml3(component, token=guid, model_identifier=mid,
+                                        n_substeps=n_substeps, default_step=default_step)
+        else:
+            md = model_description_xml(component, guid=guid, model_identifier=mid,
+                                       source_files=sources, n_substeps=n_substeps,
+                                       default_step=default_step)
         return code, md
 
     try:
@@ -153,7 +196,7 @@ def build_fmu(
     cc = _compiler()
     h = hashlib.sha256()
     for part in (code.casadi_c, code.casadi_h, code.config_h, md, *wrapper.values(),
-                 *headers.values(), cc, " ".join(_CFLAGS), sys.platform):
+                 *headers.values(), cc, " ".join(_CFLAGS), sys.platform, f"fmi{fmi_version}"):
         h.update(part.encode())
         h.update(b"\0")
     key = h.hexdigest()
@@ -163,7 +206,7 @@ def build_fmu(
     cached = cache_dir() / "fmus" / key[:20] / f"{mid}.fmu"
     hit = use_cache and cached.exists()
     if not hit:
-        _compile_and_zip(component, cached, mid, code, md, wrapper, headers, cc)
+        _compile_and_zip(component, cached, mid, code, md, wrapper, headers, cc, flavour)
     result = cached
     if out_dir is not None:
         out = Path(out_dir)
@@ -186,7 +229,8 @@ def _atomic_copy(src: Path, dst: Path) -> None:
         raise
 
 
-def _compile_and_zip(component, target: Path, mid, code, md, wrapper, headers, cc) -> None:
+def _compile_and_zip(component, target: Path, mid, code, md, wrapper, headers, cc,
+                     flavour: _Flavour) -> None:
     target.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix=f"rotorcosim-{mid}-") as tmp:
         root = Path(tmp)
@@ -200,11 +244,11 @@ def _compile_and_zip(component, target: Path, mid, code, md, wrapper, headers, c
         for name, text in headers.items():
             (src / name).write_text(text)
         (root / "modelDescription.xml").write_text(md)
-        bindir = root / "binaries" / "linux64"
+        bindir = root / "binaries" / flavour.platform_dir
         bindir.mkdir(parents=True)
         so = bindir / f"{mid}.so"
         cmd = [cc, *_CFLAGS, "-I", str(src), "-o", str(so),
-               *(str(src / name) for name in _WRAPPER_C), str(src / "model_casadi.c"), "-lm"]
+               *(str(src / name) for name in flavour.sources), "-lm"]
         proc = subprocess.run(cmd, capture_output=True, text=True)
         if proc.returncode != 0:
             raise BuildError(f"{component.name}: C compilation failed ({' '.join(cmd[:1])}):\n"

@@ -1,4 +1,4 @@
-"""``modelDescription.xml`` for a component's FMI 2.0 Co-Simulation FMU."""
+"""``modelDescription.xml`` for a component's FMI 2.0 Co-Simulation FMU (3.0: ``model_description3``)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from ..models.component import Component
 from .structure import output_dependencies
 from .units import parse_unit
 
-__all__ = ["model_description_xml", "VariableLayout"]
+__all__ = ["model_description_xml", "VariableLayout", "unit_definitions", "log_categories"]
 
 
 @dataclass(frozen=True)
@@ -43,6 +43,33 @@ class VariableLayout:
 
 def _fmt(v: float) -> str:
     return repr(float(v))
+
+
+def unit_definitions(root, c: Component, extra=None) -> None:
+    """``UnitDefinitions`` for every unit the component uses (same in FMI 2.0 and 3.0).
+
+    ``extra`` maps further unit names to :class:`~rotorcosim.fmus.units.UnitInfo`.
+    """
+    units = dict(extra or {})
+    for v in (*c.parameters, *c.inputs, *c.outputs, *c.states, *c.discrete_states):
+        if v.unit and v.unit not in units:
+            units[v.unit] = parse_unit(v.unit)
+    if not units:
+        return
+    ud = ET.SubElement(root, "UnitDefinitions")
+    for name, info in sorted(units.items()):
+        u = ET.SubElement(ud, "Unit", {"name": name})
+        attrs = {k: str(e) for k, e in info.exponents.items()}
+        if info.factor != 1.0:
+            attrs["factor"] = _fmt(info.factor)
+        ET.SubElement(u, "BaseUnit", attrs)
+
+
+def log_categories(root) -> None:
+    lc = ET.SubElement(root, "LogCategories")
+    for name, desc in (("logStatusError", "errors"), ("logStatusWarning", "warnings"),
+                       ("logEvents", "events"), ("logAll", "everything")):
+        ET.SubElement(lc, "Category", {"name": name, "description": desc})
 
 
 def model_description_xml(component: Component, *, guid: str, model_identifier: str,
@@ -78,23 +105,8 @@ def model_description_xml(component: Component, *, guid: str, model_identifier: 
     for name in source_files:
         ET.SubElement(sf, "File", {"name": name})
 
-    units = {}
-    for v in (*c.parameters, *c.inputs, *c.outputs, *c.states, *c.discrete_states):
-        if v.unit and v.unit not in units:
-            units[v.unit] = parse_unit(v.unit)
-    if units:
-        ud = ET.SubElement(root, "UnitDefinitions")
-        for name, info in sorted(units.items()):
-            u = ET.SubElement(ud, "Unit", {"name": name})
-            attrs = {k: str(e) for k, e in info.exponents.items()}
-            if info.factor != 1.0:
-                attrs["factor"] = _fmt(info.factor)
-            ET.SubElement(u, "BaseUnit", attrs)
-
-    lc = ET.SubElement(root, "LogCategories")
-    for name, desc in (("logStatusError", "errors"), ("logStatusWarning", "warnings"),
-                       ("logEvents", "events"), ("logAll", "everything")):
-        ET.SubElement(lc, "Category", {"name": name, "description": desc})
+    unit_definitions(root, c)
+    log_categories(root)
 
     de = {"startTime": "0.0"}
     if default_step:

@@ -81,7 +81,7 @@ int rc_get_output_derivatives(Model *m, const char *api, const unsigned vr[], si
     return nonsmooth ? 1 : 0;
 }
 
-static int check_set(Model *m, const char *api, const char *restore, unsigned r, double v) {
+int rc_check_real(Model *m, const char *api, const char *restore, unsigned r, double v) {
     int mode = m->d.mode;
     if (r >= N_REAL_VR) return set_msg(m, "%s: unknown value reference %u", api, r);
     if (!isfinite(v)) return set_msg(m, "%s: %s: expected a finite value, found %g", api, rc_vr_name(r), v);
@@ -100,6 +100,17 @@ static int check_set(Model *m, const char *api, const char *restore, unsigned r,
     return 0;
 }
 
+void rc_apply_real(Model *m, unsigned r, double v, int reset_du) {
+    if (r < VR_U) m->d.p[r - VR_P] = v;
+    else if (r < VR_Y) {
+        m->d.u[r - VR_U] = v;
+        if (reset_du) m->d.du[r - VR_U] = 0.0;
+    }
+    else if (r < VR_XD) m->d.x[r - VR_X] = v;
+    else m->d.xd[r - VR_XD] = v;
+    m->y_valid = 0;
+}
+
 int rc_set_reals(Model *m, const char *api, const char *restore, const unsigned vr[], size_t n,
                  const double value[]) {
     size_t i;
@@ -107,14 +118,8 @@ int rc_set_reals(Model *m, const char *api, const char *restore, const unsigned 
     if (!vr || !value) return set_msg(m, "%s: vr or value is NULL", api);
     /* check everything first: a rejected call changes nothing */
     for (i = 0; i < n; i++)
-        if (check_set(m, api, restore, vr[i], value[i])) return -1;
-    for (i = 0; i < n; i++) {
-        unsigned r = vr[i];
-        if (r < VR_U) m->d.p[r - VR_P] = value[i];
-        else if (r < VR_Y) { m->d.u[r - VR_U] = value[i]; m->d.du[r - VR_U] = 0.0; }
-        else if (r < VR_XD) m->d.x[r - VR_X] = value[i];
-        else m->d.xd[r - VR_XD] = value[i];
-    }
+        if (rc_check_real(m, api, restore, vr[i], value[i])) return -1;
+    for (i = 0; i < n; i++) rc_apply_real(m, vr[i], value[i], 1);
     m->y_valid = 0;
     return 0;
 }

@@ -114,6 +114,11 @@ int rc_get_reals(Model *m, const char *api, const unsigned vr[], size_t n, doubl
 int rc_set_reals(Model *m, const char *api, const char *restore, const unsigned vr[], size_t n,
                  const double value[]);
 
+/* The two halves of rc_set_reals for one value: the check (0 when allowed),
+ * then the assignment (an input's derivative is zeroed when reset_du). */
+int rc_check_real(Model *m, const char *api, const char *restore, unsigned vr, double v);
+void rc_apply_real(Model *m, unsigned vr, double v, int reset_du);
+
 /* First-order output derivatives by value reference: 0 on success, -1 on
  * error, 1 when some derivative does not exist (nonsmooth point; 0 is
  * returned for it and m->msg says which). */
