@@ -1,0 +1,111 @@
+"""A hand-written FMU whose state save forgets hidden state (tests/third_party/hidden_state).
+
+``hidden_state`` is y = a + b with two first-order lags; ``fmi2GetFMUstate`` saves ``a`` but
+not the internal ``b`` (what a tool that saves only declared variables does), and it declares
+no units. Compiled with ``-DHS_SAVE_HIDDEN=1`` the save is complete. Built at test time
+from its sources with fmpy's CMake route, as another tool would.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import zipfile
+from pathlib import Path
+
+import pytest
+
+SOURCE_DIR = Path(__file__).parent / "third_party" / "hidden_state"
+
+
+def _cmake_path() -> str | None:
+    path = os.environ.get("PATH", "")
+    if shutil.which("cmake", path=path):
+        return path
+    try:
+        import cmake
+    except ImportError:
+        return None
+    path = cmake.CMAKE_BIN_DIR + os.pathsep + path
+    return path if shutil.which("cmake", path=path) else None
+
+
+def build_hidden_state_fmu(folder: Path, *, save_hidden: bool) -> Path:
+    """Compile the sources into ``folder/hidden_state[_full].fmu`` (fmpy's CMake build)."""
+    from fmpy.build import build_platform_binary
+
+    path = _cmake_path()
+    if path is None:
+        pytest.fail("cmake is needed to build source FMUs (it is in the test extras)")
+    tag = "full" if save_hidden else "broken"
+    unzipped = folder / f"hidden_state_{tag}"
+    (unzipped / "sources").mkdir(parents=True)
+    shutil.copy(SOURCE_DIR / "modelDescription.xml", unzipped / "modelDescription.xml")
+    shutil.copy(SOURCE_DIR / "sources" / "hidden_state.c", unzipped / "sources")
+    build = folder / f"build_{tag}"
+    build.mkdir()
+    options = {"CMAKE_C_STANDARD_LIBRARIES:STRING": "-lm",
+               "CMAKE_C_FLAGS:STRING": f"-DHS_SAVE_HIDDEN={int(save_hidden)}"}
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("PATH", path)
+        build_platform_binary(unzipped.resolve(), build_dir=build.resolve(), cmake_options=options)
+    target = folder / f"hidden_state_{tag}.fmu"
+    with zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as zf:
+        for p in sorted(unzipped.rglob("*")):
+            if p.is_file():
+                zf.write(p, p.relative_to(unzipped).as_posix())
+    return target
+
+
+@pytest.fixture(scope="module")
+def hidden_fmus(tmp_path_factory) -> dict[str, Path]:
+    d = tmp_path_factory.mktemp("hidden_state")
+    return {"broken": build_hidden_state_fmu(d, save_hidden=False),
+            "full": build_hidden_state_fmu(d, save_hidden=True)}
+
+
+def _rollback_outputs(path: Path) -> tuple[list[float], list[float]]:
+    """Outputs after a step, and after set-state + the same step again."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    md = read_model_description(str(path))
+    d = extract(str(path))
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier="hidden_state",
+                    instanceName="probe")
+    try:
+        fmu.instantiate()
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        fmu.setReal([3], [1.0])
+        s = fmu.getFMUstate()
+        fmu.doStep(0.0, 1e-4)
+        y1 = fmu.getReal([4])
+        fmu.setFMUstate(s)
+        fmu.doStep(0.0, 1e-4)
+        y2 = fmu.getReal([4])
+        fmu.freeFMUstate(s)
+        fmu.terminate()
+        fmu.freeInstance()
+    finally:
+        shutil.rmtree(d, ignore_errors=True)
+    return y1, y2
+
+
+def test_hidden_state_fmus_validate_and_declare_no_units(hidden_fmus):
+    from fmpy import read_model_description
+    from fmpy.validation import validate_fmu
+
+    for path in hidden_fmus.values():
+        assert validate_fmu(str(path)) == []
+        md = read_model_description(str(path))
+        assert md.coSimulation.canGetAndSetFMUstate
+        assert all(v.unit is None for v in md.modelVariables)
+
+
+def test_broken_state_save_does_not_repeat_a_step(hidden_fmus):
+    y1, y2 = _rollback_outputs(hidden_fmus["broken"])
+    assert y1 != y2 and y1[0] > 0.0
+    y1, y2 = _rollback_outputs(hidden_fmus["full"])
+    assert y1 == y2 and y1[0] > 0.0
