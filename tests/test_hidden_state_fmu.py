@@ -109,3 +109,15 @@ def test_broken_state_save_does_not_repeat_a_step(hidden_fmus):
     assert y1 != y2 and y1[0] > 0.0
     y1, y2 = _rollback_outputs(hidden_fmus["full"])
     assert y1 == y2 and y1[0] > 0.0
+
+
+def test_validate_reports_the_broken_rollback_and_the_missing_units_as_warnings(hidden_fmus):
+    from rotorcosim.fmus.validate import check_fmu, validate
+
+    broken = check_fmu(hidden_fmus["broken"])
+    assert sorted(p.check for p in broken) == ["rotorcosim: state rollback", "rotorcosim: units"]
+    assert all(p.severity == "warning" for p in broken)
+    assert validate(hidden_fmus["broken"]) == []
+    full = check_fmu(hidden_fmus["full"])
+    assert [p.check for p in full] == ["rotorcosim: units"]
+    assert "declare no unit (u, y)" in full[0].message
