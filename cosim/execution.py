@@ -199,7 +199,7 @@ class Execution:
             except Exception:  # pragma: no cover - must not mask the result
                 pass
             report.statistics = alg.statistics.as_dict()
-            report.notes = list(alg.notes)
+            report.notes = [*getattr(self.system, "notes", ()), *alg.notes]
             for obs in self.observers:
                 try:
                     obs.finish(report.last_tick, partial=not report.completed)
@@ -208,6 +208,8 @@ class Execution:
             self._release()
         for w in report.warnings:
             log.warning("%s", w)
+        for note in report.notes:
+            log.info("note: %s", note)
         return report
 
     def _loop(self, event_ticks: list[int], report: ExecutionReport,

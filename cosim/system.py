@@ -89,6 +89,18 @@ def _close(name: str, names: Iterable[str]) -> str:
     return f"; did you mean {' or '.join(repr(x) for x in m)}?" if m else ""
 
 
+def _unit_note(c: Connection, src, dst) -> str:
+    """The note for a connection one side of which declares no unit (nothing to check)."""
+    missing = [n for n, v in ((c.source, src), (c.target, dst)) if not v.unit]
+    declared = src.unit or dst.unit
+    text = (f"{c.label}: {' and '.join(missing)} "
+            f"{'declare' if len(missing) > 1 else 'declares'} no unit; connected without a "
+            "unit check")
+    if declared and not c.declared_factor:
+        text += f" (the value is passed as '{declared}')"
+    return text
+
+
 class System:
     """Component instances plus connections, checked on construction.
 
@@ -253,6 +265,8 @@ class System:
 
     # -- checks ------------------------------------------------------------
     def _check(self) -> None:
+        #: one note per connection that could not be unit-checked (a side declares no unit)
+        self.notes: list[str] = []
         driven: dict[str, str] = {}
         for c in self.connections:
             key = c.key or c.label
@@ -269,7 +283,9 @@ class System:
                                      f"{dst.type} of {c.target}")
             if src.type != "Real":
                 raise self._err(key, f"only Real connections are supported, found {src.type}")
-            if src.unit != dst.unit and not c.declared_factor:
+            if not (src.unit and dst.unit):
+                self.notes.append(_unit_note(c, src, dst))
+            elif src.unit != dst.unit and not c.declared_factor:
                 raise self._err(key, f"unit '{src.unit}' does not match '{dst.unit}' (declare a "
                                      "factor to convert)")
             if c.target in driven:

@@ -43,6 +43,8 @@ def main_run(args) -> int:
         print(f"  {kind:<17} {path}")
     for key, value in _flat(result.figures):
         print(f"  {key:<40} {value}")
+    for note in result.summary.get("notes", ()):
+        print(f"note: {note}", file=sys.stderr)
     if result.partial:
         print(f"error: {result.error}", file=sys.stderr)
         return 1

@@ -13,6 +13,7 @@ import shutil
 import zipfile
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 SOURCE_DIR = Path(__file__).parent / "third_party" / "hidden_state"
@@ -121,3 +122,80 @@ def test_validate_reports_the_broken_rollback_and_the_missing_units_as_warnings(
     full = check_fmu(hidden_fmus["full"])
     assert [p.check for p in full] == ["rotorcosim: units"]
     assert "declare no unit (u, y)" in full[0].message
+
+
+# ---------------------------------------------------------------------------
+# in a system: connections to variables without a unit
+
+
+SCENARIO = """
+name = "hidden_state_{tag}"
+
+[experiment]
+stop_time = {stop}
+step = 1e-4
+algorithm = "{algorithm}"
+{extra}
+
+[components.rotor]
+fmu = "builtin:jeffcott"
+parameters = {{ e = 1.5e-4, speed = 1000.0 }}
+
+[components.filter]
+fmu = "{fmu}"
+
+[[connections]]
+from = "rotor.x"
+to = "filter.u"
+{factor}
+
+[[connections]]
+from = "filter.y"
+to = "rotor.fx"
+
+[outputs]
+variables = ["rotor.x", "filter.y"]
+"""
+
+
+def _scenario(tmp_path, fmu, *, tag="run", stop=0.01, algorithm="jacobi", extra="", factor=""):
+    path = tmp_path / f"{tag}.toml"
+    path.write_text(SCENARIO.format(tag=tag, stop=stop, algorithm=algorithm, extra=extra,
+                                    fmu=fmu, factor=factor))
+    return path
+
+
+def test_connections_to_unitless_variables_run_with_one_note_each(hidden_fmus, tmp_path):
+    import json
+
+    from rotorcosim.cosim.run import run_scenario
+
+    res = run_scenario(_scenario(tmp_path, hidden_fmus["full"]), out_dir=tmp_path / "out",
+                       quiet=True, plots=False)
+    assert not res.partial
+    notes = json.loads((tmp_path / "out" / "summary.json").read_text())["notes"]
+    unit_notes = [n for n in notes if "no unit" in n]
+    assert unit_notes == [
+        "connection rotor.x -> filter.u: filter.u declares no unit; connected without a unit "
+        "check (the value is passed as 'm')",
+        "connection filter.y -> rotor.fx: filter.y declares no unit; connected without a unit "
+        "check (the value is passed as 'N')"]
+    y = res.results["filter.y"]
+    assert np.max(np.abs(y)) > 0.0  # the filter sees the orbit
+
+
+def test_two_different_declared_units_still_need_a_factor():
+    from mock_slave import MockSlave
+
+    from rotorcosim.cosim.scenario import ScenarioError
+    from rotorcosim.cosim.system import System
+
+    a = MockSlave("a", outputs={"y": "m"})
+    b = MockSlave("b", inputs={"u": "mm"})
+    with pytest.raises(ScenarioError, match="unit 'm' does not match 'mm' \\(declare a factor"):
+        System({"a": a, "b": b}, [("a.y", "b.u")])
+    assert System({"a": a, "b": b}, [("a.y", "b.u", 1000.0)]).notes == []
+    c = MockSlave("c", inputs={"u": ""})
+    s = System({"a": a, "c": c}, [("a.y", "c.u")])
+    assert s.notes == ["connection a.y -> c.u: c.u declares no unit; connected without a unit "
+                       "check (the value is passed as 'm')"]
