@@ -173,6 +173,10 @@ class Adaptive(CoupledJacobi):
                   "growth": self.growth, "shrink": self.shrink, "safety": self.safety})
         return d
 
+    #: rejected steps are rolled back whatever the coupling
+    uses_rollback = True
+    rollback_user = "adaptive stepping (rejected steps are rolled back)"
+
     # -- setup ---------------------------------------------------------------
     def check(self, system) -> None:
         super().check(system)

@@ -575,10 +575,23 @@ class CoupledJacobi(MasterAlgorithm):
                 self.notes.append(f"parallel: {nt} thread(s) for {n_comp} component(s); "
                                   "stepping serially")
         self.states = StateStore(w.slaves)
+        if self.uses_rollback:
+            from .probe import probe_rollback
+
+            probe_rollback(w.system, w.names, w.slaves, self.h, self.t0 / TICKS_PER_SECOND,
+                           what=self.rollback_user)
         self._U_prev: np.ndarray | None = None
         self._H_prev = 0
         if self.coupling is not None:
             self.coupling.start(self.n_interface)
+
+    @property
+    def uses_rollback(self) -> bool:
+        """Whether steps are rolled back (iterative coupling): the rollback probe runs."""
+        return self.coupling is not None
+
+    #: what needs the rollback, for the probe's message
+    rollback_user = "iterative coupling"
 
     def _plan(self, r: int, *, refresh: bool) -> list[tuple]:
         act = self._active[0]

@@ -199,3 +199,47 @@ def test_two_different_declared_units_still_need_a_factor():
     s = System({"a": a, "c": c}, [("a.y", "c.u")])
     assert s.notes == ["connection a.y -> c.u: c.u declares no unit; connected without a unit "
                        "check (the value is passed as 'm')"]
+
+
+# ---------------------------------------------------------------------------
+# the rollback probe
+
+
+@pytest.mark.parametrize("extra, what", [
+    ('coupling = "fixed-point"', "iterative coupling"),
+    ("adaptive = true", "adaptive stepping"),
+])
+def test_rollback_probe_refuses_the_broken_state_save_at_setup(hidden_fmus, tmp_path, extra, what):
+    from rotorcosim.cosim.run import run_scenario
+    from rotorcosim.cosim.scenario import ScenarioError
+
+    path = _scenario(tmp_path, hidden_fmus["broken"], tag="probe", extra=extra)
+    with pytest.raises(ScenarioError) as err:
+        run_scenario(path, out_dir=tmp_path / "out", quiet=True, plots=False)
+    text = str(err.value)
+    assert "\n" not in text
+    assert "components.filter: rollback probe: component filter (" in text
+    assert f"cannot be rolled back exactly, which {what}" in text
+    assert "output y is" in text and "its state save misses part of its state" in text
+    assert not (tmp_path / "out" / "results.csv").exists()  # nothing ran
+
+
+def test_rollback_probe_accepts_a_complete_state_save(hidden_fmus, tmp_path):
+    """The same FMU with its hidden lag saved runs under iterative coupling, and the probe
+    leaves it as it was: the run equals one without the probe's steps (explicit Jacobi gives
+    the same first step from the same start)."""
+    from rotorcosim.cosim.run import run_scenario
+
+    path = _scenario(tmp_path, hidden_fmus["full"], tag="probe_ok",
+                     extra='coupling = "fixed-point"')
+    res = run_scenario(path, out_dir=tmp_path / "out", quiet=True, plots=False)
+    assert not res.partial
+    assert res.results.metadata["statistics"]["rollbacks"] > 0
+
+
+def test_rollback_probe_does_not_run_without_rollback(hidden_fmus, tmp_path):
+    """Explicit Jacobi never rolls back: the broken FMU runs (the probe is not needed)."""
+    from rotorcosim.cosim.run import run_scenario
+
+    path = _scenario(tmp_path, hidden_fmus["broken"], tag="no_probe")
+    assert not run_scenario(path, out_dir=tmp_path / "out", quiet=True, plots=False).partial

@@ -118,6 +118,9 @@ def test_iterations_on_mocks_repeat_steps_from_the_saved_state():
     assert not res.partial, res.error
     st = res.metadata["statistics"]
     starts = [round(t, 12) for t, _ in a.step_times]
+    # the rollback probe steps each component twice from t = 0 before the run
+    assert starts[:2] == [0.0, 0.0]
+    starts = starts[2:]
     assert len(starts) == st["fmu_steps"] // 2 > 5
     assert sorted(set(starts)) == [0.0, 0.1, 0.2, 0.3, 0.4]
     assert all(starts.count(t) >= 2 for t in set(starts))
