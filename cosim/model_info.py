@@ -9,7 +9,7 @@ co-simulation capabilities; :func:`file_sha256` identifies an FMU file.
 from __future__ import annotations
 
 import hashlib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Mapping
 
@@ -64,6 +64,11 @@ class ModelInfo:
     model_identifier: str = ""
     source: str = ""
     file_hash: str | None = None
+    #: FMI 3.0: value reference of each input's ``der(input)`` variable (the variable
+    #: whose ``derivative`` attribute names it); FMI 2.0 uses fmi2SetRealInputDerivatives
+    input_derivatives: Mapping[int, int] = field(default_factory=dict)
+    #: FMI 2.0 ``canInterpolateInputs``; FMI 3.0: every input has a ``der(input)``
+    can_interpolate_inputs: bool = False
 
     def inputs(self) -> list[str]:
         return [v.name for v in self.variables.values() if v.causality == "input"]
@@ -109,14 +114,16 @@ def read_model_info(path: str | Path) -> ModelInfo:
         raise ValueError(f"{path}: not a readable FMU ({exc})") from None
     if md.coSimulation is None:
         raise ValueError(f"{path}: expected a Co-Simulation FMU, found Model Exchange only")
+    clocks = [v.name for v in md.modelVariables if v.type == "Clock"]
+    if clocks:
+        raise ValueError(f"{path}: FMI 3.0 clocks are not supported; the FMU declares clock "
+                         f"variable(s) {clocks}")
     variables: dict[str, VariableInfo] = {}
     for v in md.modelVariables:
         unit = v.unit
         if unit is None and v.declaredType is not None:
             unit = v.declaredType.unit
-        vtype = v.type
-        if vtype in ("Float64", "Float32"):
-            vtype = "Real"
+        vtype = "Real" if v.type == "Float64" else v.type  # FMI 3.0 Float64 is FMI 2.0 Real
         variables[v.name] = VariableInfo(
             name=v.name, value_reference=int(v.valueReference), type=vtype,
             causality=v.causality or "local", variability=v.variability or "continuous",
@@ -135,12 +142,21 @@ def read_model_info(path: str | Path) -> ModelInfo:
         if v.causality == "output" and name not in deps:
             deps[name] = None
     guid = md.guid if md.fmiVersion.startswith("2") else (md.instantiationToken or "")
+    ders = {int(v.derivative.valueReference): int(v.valueReference) for v in md.modelVariables
+            if v.causality == "input" and v.derivative is not None}
+    if md.fmiVersion.startswith("2"):
+        interpolates = bool(md.coSimulation.canInterpolateInputs)
+    else:
+        real_inputs = [int(v.valueReference) for v in md.modelVariables
+                       if v.causality == "input" and v.type == "Float64" and v.derivative is None]
+        interpolates = bool(real_inputs) and all(vr in ders for vr in real_inputs)
     return ModelInfo(
         model_name=md.modelName or "", fmi_version=md.fmiVersion, guid=guid or "",
         variables=variables, output_dependencies=deps,
         can_get_and_set_state=bool(md.coSimulation.canGetAndSetFMUstate),
         model_identifier=md.coSimulation.modelIdentifier or "",
         source=str(path), file_hash=file_sha256(path),
+        input_derivatives=ders, can_interpolate_inputs=interpolates,
     )
 
 

@@ -84,6 +84,11 @@ def resolve_builtin_fmu(name: str, **build_options) -> Path:
     return Path(build_fmu(builtin_component(name, **model), **builder))
 
 
+#: parameter types a scenario may set (FMI 2.0, and the numeric types of FMI 3.0)
+_PARAMETER_TYPES = ("Real", "Integer", "Enumeration", "Boolean", "Float32", "Int8", "UInt8",
+                    "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64")
+
+
 def _close(name: str, names: Iterable[str]) -> str:
     m = difflib.get_close_matches(name, list(names), n=3, cutoff=0.5)
     return f"; did you mean {' or '.join(repr(x) for x in m)}?" if m else ""
@@ -178,9 +183,14 @@ class System:
             raise self._err(f"components.{name}.fmu", f"FMU file '{path}' not found") from None
         except ValueError as exc:
             raise self._err(f"components.{name}.fmu", str(exc)) from None
+        if info.fmi_version.startswith("3."):
+            from .fmi3_slave import Fmu3Slave
+
+            return ComponentDef(name, info, lambda p=path, n=name, i=info: Fmu3Slave(p, n, info=i),
+                                source=str(path))
         if not info.fmi_version.startswith("2."):
             raise self._err(f"components.{name}.fmu",
-                            f"expected an FMI 2.0 Co-Simulation FMU, found FMI "
+                            f"expected an FMI 2.0 or 3.0 Co-Simulation FMU, found FMI "
                             f"{info.fmi_version} in '{path}'")
         return ComponentDef(name, info, lambda p=path, n=name, i=info: FmuSlave(p, n, info=i),
                             source=str(path))
@@ -282,7 +292,8 @@ class System:
                 raise self._err(key, f"type {src.type} of {c.source} does not match type "
                                      f"{dst.type} of {c.target}")
             if src.type != "Real":
-                raise self._err(key, f"only Real connections are supported, found {src.type}")
+                raise self._err(key, f"only Real (FMI 3.0: Float64) connections are supported, "
+                                     f"found {src.type}")
             if not (src.unit and dst.unit):
                 self.notes.append(_unit_note(c, src, dst))
             elif src.unit != dst.unit and not c.declared_factor:
@@ -304,10 +315,11 @@ class System:
                 if v.causality != "parameter":
                     raise ScenarioError(self.origin, pkey, f"{name}.{pname} has causality "
                                         f"'{v.causality}', expected 'parameter'")
-                if v.type in ("Integer", "Enumeration") and not float(value).is_integer():
+                if (v.type in ("Integer", "Enumeration") or "Int" in v.type) and \
+                        not float(value).is_integer():
                     raise ScenarioError(self.origin, pkey, f"{name}.{pname} is {v.type}; "
                                         f"expected a whole number, found {value!r}")
-                if v.type not in ("Real", "Integer", "Enumeration", "Boolean"):
+                if v.type not in _PARAMETER_TYPES:
                     raise ScenarioError(self.origin, pkey, f"{name}.{pname} is {v.type}; "
                                         "only numeric parameters can be set")
                 self._check_range(v, value, pkey, f"{name}.{pname}")

@@ -10,6 +10,7 @@ from __future__ import annotations
 import ctypes
 from typing import Callable, Mapping, Sequence
 
+from ..fmi3_slave import Fmu3Slave
 from ..scenario import split_name
 from ..slaves import DISCARD, FmuSlave, Slave, real_array, vr_array
 from .ticks import TICKS_PER_SECOND
@@ -41,6 +42,8 @@ def can_interpolate_inputs(slave: Slave) -> bool:
     >>> can_interpolate_inputs(MockSlave("m", inputs=["u"]))
     False
     """
+    if isinstance(slave, Fmu3Slave):
+        return slave.can_interpolate_inputs
     if isinstance(slave, FmuSlave):
         key = (str(slave.path), slave.info.file_hash)
         if key not in _INTERPOLATES:

@@ -1,0 +1,267 @@
+"""FMI 3.0 Co-Simulation FMUs as slaves, through fmpy's :class:`~fmpy.fmi3.FMU3Slave`.
+
+:class:`Fmu3Slave` gives the master the same view of an FMI 3.0 FMU as
+:class:`~rotorcosim.cosim.slaves.FmuSlave` gives of an FMI 2.0 one: Float64
+variables are the master's ``Real`` (fast setters and getters bound once over
+``fmi3SetFloat64`` / ``fmi3GetFloat64``), the other numeric types (Float32, the
+signed and unsigned 8- to 64-bit integers, Boolean) can be set as parameters and
+start values, FMU state get/set/free for rollback, and first-order input
+derivatives through the ``der(input)`` variables FMI 3.0 declares for them (an
+input ``derivative`` attribute) -- FMI 3.0 has no ``fmi2SetRealInputDerivatives``.
+Event mode, clocks and intermediate updates are not used (clocked FMUs are
+refused when their model description is read).
+
+The compiled engine calls FMI 2.0 functions; a system with an FMI 3.0 component
+runs in the Python loop (the algorithm notes why).
+
+Example
+-------
+>>> from rotorcosim.cosim.fmi3_slave import Fmu3Slave
+>>> # Fmu3Slave("model.fmu", "controller") for any FMI 3.0 Co-Simulation FMU
+"""
+
+from __future__ import annotations
+
+import ctypes
+import shutil
+import tempfile
+from functools import partial
+from pathlib import Path
+from typing import Mapping
+
+from .model_info import ModelInfo, read_model_info
+from .slaves import DISCARD, ERROR, Slave, SlaveError, _ENV_IDS, real_array, vr_array
+
+__all__ = ["Fmu3Slave", "SETTABLE_TYPES"]
+
+#: FMI 3.0 types the master sets (parameters, start values) and their ctypes
+SETTABLE_TYPES = {
+    "Real": ctypes.c_double, "Float32": ctypes.c_float,
+    "Int8": ctypes.c_int8, "UInt8": ctypes.c_uint8, "Int16": ctypes.c_int16,
+    "UInt16": ctypes.c_uint16, "Int32": ctypes.c_int32, "UInt32": ctypes.c_uint32,
+    "Int64": ctypes.c_int64, "UInt64": ctypes.c_uint64, "Boolean": ctypes.c_bool,
+    "Enumeration": ctypes.c_int64,
+}
+_SETTER = {"Real": "fmi3SetFloat64", "Enumeration": "fmi3SetInt64"}
+
+_ROUTES: dict[int, "Fmu3Slave"] = {}
+
+
+def _route_log(env, status, category, message):
+    slave = _ROUTES.get(int(env or 0))
+    if slave is not None:
+        slave.log(int(status), category.decode("utf-8", "replace") if category else "",
+                  message.decode("utf-8", "replace") if message else "")
+
+
+def _logger():
+    from fmpy.fmi3 import fmi3LogMessageCallback
+
+    return fmi3LogMessageCallback(_route_log)
+
+
+_LOGGER = None
+
+
+class Fmu3Slave(Slave):
+    """An FMI 3.0 Co-Simulation FMU instance driven through its shared library.
+
+    Parameters
+    ----------
+    path:
+        The ``.fmu`` file.
+    name:
+        Instance name (the component name in the system).
+    info:
+        Its :class:`ModelInfo`; read from ``path`` when not given.
+    logging_on:
+        Ask the FMU for debug logging (``loggingOn``).
+    """
+
+    def __init__(self, path: str | Path, name: str, *, info: ModelInfo | None = None,
+                 logging_on: bool = False):
+        info = info if info is not None else read_model_info(path)
+        super().__init__(name, info)
+        if not info.fmi_version.startswith("3."):
+            raise ValueError(f"{path}: FMI {info.fmi_version}: expected an FMI 3.0 "
+                             "Co-Simulation FMU")
+        self.path = Path(path)
+        self.logging_on = bool(logging_on)
+        self._unzip: str | None = None
+        self._fmu = None
+        self._c = None
+        self._env = 0
+        self._times = (0.0, None)
+        self._state = "created"
+        # doStep's output arguments, allocated once
+        self._flags = [ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool()]
+        self._last = ctypes.c_double()
+
+    @property
+    def can_interpolate_inputs(self) -> bool:
+        """Every Float64 input has a ``der(input)`` variable."""
+        return self.info.can_interpolate_inputs
+
+    # lifecycle -----------------------------------------------------------
+    def instantiate(self) -> None:
+        global _LOGGER
+        from fmpy import extract
+        from fmpy.fmi3 import FMU3Slave, fmi3IntermediateUpdateCallback
+
+        self._unzip = tempfile.mkdtemp(prefix=f"rotorcosim_{self.name}_")
+        try:
+            extract(str(self.path), unzipdir=self._unzip)
+            self._fmu = FMU3Slave(guid=self.info.guid, unzipDirectory=self._unzip,
+                                  modelIdentifier=self.info.model_identifier,
+                                  instanceName=self.name)
+        except Exception as exc:
+            shutil.rmtree(self._unzip, ignore_errors=True)
+            self._unzip = None
+            raise SlaveError(self.name, "fmi3InstantiateCoSimulation", ERROR,
+                             message=f"{self.path}: cannot load the FMU ({exc})") from None
+        if _LOGGER is None:
+            _LOGGER = _logger()
+        self._env = next(_ENV_IDS)
+        _ROUTES[self._env] = self
+        resource = str(Path(self._unzip, "resources")) + "/"
+        self._intermediate = fmi3IntermediateUpdateCallback()
+        self._c = self._fmu.fmi3InstantiateCoSimulation(
+            self.name.encode(), self.info.guid.encode(), resource.encode(),
+            False, self.logging_on, False, False, (ctypes.c_uint * 0)(), 0,
+            ctypes.c_void_p(self._env), _LOGGER, self._intermediate)
+        if not self._c:
+            msg = self.last_message()
+            self._release_library()
+            raise SlaveError(self.name, "fmi3InstantiateCoSimulation", ERROR,
+                             message=msg or f"{self.path}: fmi3InstantiateCoSimulation "
+                                            "returned NULL")
+        self._f = {n: getattr(self._fmu.dll, n) for n in (
+            "fmi3SetFloat64", "fmi3GetFloat64", "fmi3DoStep", "fmi3GetFMUState",
+            "fmi3SetFMUState", "fmi3FreeFMUState")}
+        self._state = "instantiated"
+
+    def _call(self, fname: str, *args, time: float | None = None) -> int:
+        status = int(getattr(self._fmu.dll, fname)(self._c, *args))
+        if status >= DISCARD:
+            if status >= ERROR:
+                self._state = "error" if status == ERROR else "fatal"
+            raise SlaveError(self.name, fname, status, time, self.last_message())
+        return status
+
+    def setup_experiment(self, start_time: float, stop_time: float | None) -> None:
+        self._times = (float(start_time), stop_time)  # FMI 3.0: given when initializing
+
+    def enter_initialization_mode(self) -> None:
+        start, stop = self._times
+        self._call("fmi3EnterInitializationMode", False, ctypes.c_double(0.0),
+                   ctypes.c_double(start), stop is not None,
+                   ctypes.c_double(0.0 if stop is None else float(stop)))
+
+    def exit_initialization_mode(self) -> None:
+        self._call("fmi3ExitInitializationMode")
+        self._state = "stepping"
+
+    def terminate(self) -> None:
+        if self._state in ("stepping", "instantiated"):
+            self._state = "terminated"
+            self._call("fmi3Terminate")
+
+    def free(self) -> None:
+        """Free the instance (skipped after fmi3Fatal) and the unzipped files."""
+        if self._c and self._state != "fatal":
+            self._fmu.dll.fmi3FreeInstance(self._c)
+        self._c = None
+        self._release_library()
+        self._state = "freed"
+
+    def _release_library(self) -> None:
+        _ROUTES.pop(self._env, None)
+        if self._fmu is not None:
+            try:
+                self._fmu.freeLibrary()
+            except Exception:  # pragma: no cover - platform specific
+                pass
+            self._fmu = None
+        if self._unzip:
+            shutil.rmtree(self._unzip, ignore_errors=True)
+            self._unzip = None
+
+    def mark_failed(self, status: int) -> None:
+        super().mark_failed(status)
+        if status >= ERROR:
+            self._state = "error" if status == ERROR else "fatal"
+
+    # typed setters (parameters, start values) ---------------------------
+    def set_values(self, values: Mapping[str, float]) -> None:
+        groups: dict[str, tuple[list[int], list]] = {}
+        for name, value in values.items():
+            v = self.info.variables[name]
+            vrs, vals = groups.setdefault(v.type, ([], []))
+            vrs.append(v.value_reference)
+            vals.append(value)
+        for vtype, (vrs, vals) in groups.items():
+            ctype = SETTABLE_TYPES.get(vtype)
+            if ctype is None:
+                raise SlaveError(self.name, f"fmi3Set{vtype}", ERROR,
+                                 message=f"cannot set {vtype} variables")
+            fname = _SETTER.get(vtype, f"fmi3Set{vtype}")
+            conv = float if ctype in (ctypes.c_double, ctypes.c_float) else (
+                bool if ctype is ctypes.c_bool else int)
+            arr = (ctype * len(vals))(*[conv(x) for x in vals])
+            self._call(fname, vr_array(vrs), len(vrs), arr, len(vrs))
+
+    def set_integer(self, vrs, values) -> None:
+        if vrs:
+            arr = (ctypes.c_int32 * len(vrs))(*[int(v) for v in values])
+            self._call("fmi3SetInt32", vr_array(vrs), len(vrs), arr, len(vrs))
+
+    def set_boolean(self, vrs, values) -> None:
+        if vrs:
+            arr = (ctypes.c_bool * len(vrs))(*[bool(v) for v in values])
+            self._call("fmi3SetBoolean", vr_array(vrs), len(vrs), arr, len(vrs))
+
+    # fast accessors ------------------------------------------------------
+    def real_setter(self, vrs, values):
+        return partial(self._f["fmi3SetFloat64"], self._c, vrs, len(vrs), values, len(vrs))
+
+    def real_getter(self, vrs, values):
+        return partial(self._f["fmi3GetFloat64"], self._c, vrs, len(vrs), values, len(vrs))
+
+    def real_derivative_setter(self, vrs, values):
+        """``f()`` setting ``values[i]`` into ``der(input vrs[i])`` (FMI 3.0 input derivatives)."""
+        missing = [vr for vr in vrs if vr not in self.info.input_derivatives]
+        if missing:
+            raise SlaveError(self.name, "fmi3SetFloat64", ERROR,
+                             message=f"{self.path}: inputs with value references {missing} "
+                                     "declare no der() variable")
+        ders = vr_array([self.info.input_derivatives[vr] for vr in vrs])
+        call = partial(self._f["fmi3SetFloat64"], self._c, ders, len(vrs), values, len(vrs))
+        call.ders = ders  # keep the array alive with the call
+        return call
+
+    def stepper(self):
+        do_step = self._f["fmi3DoStep"]
+        c = self._c
+        ev, term, early = (ctypes.byref(f) for f in self._flags)
+        last = ctypes.byref(self._last)
+
+        def step(t: float, h: float, no_set_prior: int) -> int:
+            return do_step(c, t, h, bool(no_set_prior), ev, term, early, last)
+        return step
+
+    # FMU state -----------------------------------------------------------
+    def get_state(self):
+        if not self.info.can_get_and_set_state:
+            return super().get_state()
+        state = ctypes.c_void_p()
+        self._call("fmi3GetFMUState", ctypes.byref(state))
+        return state
+
+    def set_state(self, state) -> None:
+        if not self.info.can_get_and_set_state:
+            return super().set_state(state)
+        self._call("fmi3SetFMUState", state)
+
+    def free_state(self, state) -> None:
+        if self.info.can_get_and_set_state and self._c:
+            self._call("fmi3FreeFMUState", ctypes.byref(state))
