@@ -3,7 +3,7 @@
 ::
 
     rotorcosim build [COMPONENT ...] [--out DIR]   build builtin component FMUs
-    rotorcosim validate FMU ...                    validate FMUs (non-zero exit on problems)
+    rotorcosim validate FMU ...                    validate FMUs as run meets them (exit 1 on errors)
     rotorcosim info FMU                            variables, units, causality
     rotorcosim run [SCENARIO] [--out DIR]          the main job (default scenario: fig9)
     rotorcosim sweep SCENARIO --param NAME=A:B:N   parameter sweep on Dask
@@ -48,15 +48,23 @@ def cmd_build(args) -> int:
 
 
 def cmd_validate(args) -> int:
-    from ..fmus.validate import validate
+    """Every problem with the severity ``run`` gives it and the check that found it.
+
+    Exit 1 if some FMU has an error (``run`` would refuse it or fail on it); warnings
+    alone (``run`` goes on) exit 0.
+    """
+    from ..fmus.validate import check_fmu
 
     n_bad = 0
     for fmu in args.fmus:
-        problems = validate(fmu)
-        if problems:
+        problems = check_fmu(fmu)
+        for p in problems:
+            print(p)
+        errors = sum(p.severity == "error" for p in problems)
+        if errors:
             n_bad += 1
-            for p in problems:
-                print(p)
+        elif problems:
+            print(f"{fmu}: OK for run, {len(problems)} warning(s)")
         else:
             print(f"{fmu}: OK")
     return 1 if n_bad else 0
@@ -131,9 +139,14 @@ def build_parser() -> argparse.ArgumentParser:
     b.set_defaults(func=cmd_build)
 
     v = sub.add_parser("validate", help="validate FMUs",
-                       description="Validate FMUs with fmpy and this package's own checks "
-                                   "(units, model structure, instantiate/step, state "
-                                   "rollback). Exit status 1 if any FMU has a problem.")
+                       description="Validate FMUs (FMI 2.0 or 3.0) with fmpy and this "
+                                   "package's own checks (units, model structure, "
+                                   "instantiate/step, state rollback). Each problem is "
+                                   "printed with the severity it has in `rotorcosim run` "
+                                   "(error: run refuses the FMU or fails on it; warning: run "
+                                   "goes on) and the check that found it ([fmpy.validation] "
+                                   "or [rotorcosim: ...]). Exit status 1 if any FMU has an "
+                                   "error.")
     v.add_argument("fmus", nargs="+", metavar="FMU")
     v.set_defaults(func=cmd_validate)
 

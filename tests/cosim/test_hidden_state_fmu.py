@@ -243,3 +243,15 @@ def test_rollback_probe_does_not_run_without_rollback(hidden_fmus, tmp_path):
 
     path = _scenario(tmp_path, hidden_fmus["broken"], tag="no_probe")
     assert not run_scenario(path, out_dir=tmp_path / "out", quiet=True, plots=False).partial
+
+
+def test_validate_command_prints_severities_and_agrees_with_run(hidden_fmus, tmp_path, capsys):
+    """The broken FMU: warnings only (run accepts it with explicit Jacobi, as tested above;
+    it refuses it under iterative coupling, which the warning says)."""
+    from rotorcosim.studies.cli import main
+
+    assert main(["validate", str(hidden_fmus["broken"])]) == 0
+    out = capsys.readouterr().out
+    assert "warning: " in out and "[rotorcosim: state rollback]" in out
+    assert "run refuses this FMU under iterative coupling or adaptive steps" in out
+    assert f"{hidden_fmus['broken']}: OK for run, 2 warning(s)" in out
