@@ -11,8 +11,10 @@ input ``derivative`` attribute) -- FMI 3.0 has no ``fmi2SetRealInputDerivatives`
 Event mode, clocks and intermediate updates are not used (clocked FMUs are
 refused when their model description is read).
 
-The compiled engine calls FMI 2.0 functions; a system with an FMI 3.0 component
-runs in the Python loop (the algorithm notes why).
+The compiled engine calls FMI 2.0-shaped functions; for an FMI 3.0 slave it calls
+the adapters of ``cosim/engine/c/fmi3_shim.c`` (:meth:`Fmu3Slave.fmi2_handle`),
+which forward to ``fmi3SetFloat64`` / ``fmi3GetFloat64`` / ``fmi3DoStep`` and map
+input derivatives to the ``der(input)`` variables.
 
 Example
 -------
@@ -45,6 +47,15 @@ SETTABLE_TYPES = {
 _SETTER = {"Real": "fmi3SetFloat64", "Enumeration": "fmi3SetInt64"}
 
 _ROUTES: dict[int, "Fmu3Slave"] = {}
+
+
+class _ShimContext(ctypes.Structure):
+    """``rc3_ctx`` of ``cosim/engine/c/fmi3_shim.c``."""
+
+    _fields_ = [("instance", ctypes.c_void_p), ("set_float64", ctypes.c_void_p),
+                ("get_float64", ctypes.c_void_p), ("do_step", ctypes.c_void_p),
+                ("n_der", ctypes.c_int32), ("der_of", ctypes.c_void_p),
+                ("der_vr", ctypes.c_void_p), ("scratch", ctypes.c_void_p)]
 
 
 def _route_log(env, status, category, message):
@@ -248,6 +259,41 @@ class Fmu3Slave(Slave):
         def step(t: float, h: float, no_set_prior: int) -> int:
             return do_step(c, t, h, bool(no_set_prior), ev, term, early, last)
         return step
+
+    # the compiled loop ----------------------------------------------------
+    def fmi2_handle(self, *, name: str | None = None):
+        """An FMI 2.0-shaped handle for the compiled loop (``cosim/engine/c/fmi3_shim.c``).
+
+        The loop's ``component`` is a context holding this instance, its
+        ``fmi3SetFloat64`` / ``fmi3GetFloat64`` / ``fmi3DoStep`` and the ``der(input)``
+        value references; the shim's functions have the FMI 2.0 signatures.
+        """
+        from .engine.build import load_library
+        from .engine.program import FmiHandle
+
+        if self._c is None:
+            raise SlaveError(self.name, "fmi3InstantiateCoSimulation", ERROR,
+                             message="the FMU is not instantiated")
+        lib = load_library()
+        ders = sorted(self.info.input_derivatives.items())
+        n = len(ders)
+        ctx = _ShimContext()
+        ctx.instance = self._c
+        dll = self._fmu.dll
+        ctx.set_float64, ctx.get_float64, ctx.do_step = (
+            ctypes.cast(getattr(dll, f), ctypes.c_void_p)
+            for f in ("fmi3SetFloat64", "fmi3GetFloat64", "fmi3DoStep"))
+        keep = (vr_array([k for k, _ in ders]), vr_array([v for _, v in ders]),
+                (ctypes.c_uint * max(n, 1))())
+        ctx.n_der = n
+        ctx.der_of, ctx.der_vr, ctx.scratch = (ctypes.cast(a, ctypes.c_void_p) for a in keep)
+        self._shim = (ctx, keep)  # alive as long as the slave
+        addr = [ctypes.cast(getattr(lib, f), ctypes.c_void_p).value for f in (
+            "rc3_set_real", "rc3_get_real", "rc3_do_step", "rc3_set_real_input_derivatives")]
+        return FmiHandle.from_addresses(name or self.name, ctypes.addressof(ctx), addr[0],
+                                        addr[1], addr[2],
+                                        addr[3] if self.can_interpolate_inputs else 0,
+                                        owner=self)
 
     # FMU state -----------------------------------------------------------
     def get_state(self):

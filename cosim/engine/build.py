@@ -47,8 +47,9 @@ class FastPathSpecError(ValueError):
 
 # -- compile and load the C loop -------------------------------------------------------
 _C_DIR = Path(__file__).parent / "c"
-_SOURCES = ("fastloop.c", "fastloop.h")
-_FMI_HEADERS = ("fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
+_SOURCES = ("fastloop.c", "fastloop.h", "fmi3_shim.c")
+_FMI_HEADERS = ("fmi2FunctionTypes.h", "fmi2TypesPlatform.h", "fmi3FunctionTypes.h",
+                "fmi3PlatformTypes.h")
 _CFLAGS = ("-O2", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-Wall")
 _lib: list[ctypes.CDLL] = []
 
@@ -66,7 +67,7 @@ def _fmi_header_dir() -> Path:
     d = Path(fmpy.__file__).parent / "c-code"
     missing = [h for h in _FMI_HEADERS if not (d / h).exists()]
     if missing:
-        raise FastPathError(f"FMI 2.0 headers {missing} not found in {d} (fmpy installation)")
+        raise FastPathError(f"FMI headers {missing} not found in {d} (fmpy installation)")
     return d
 
 
@@ -100,7 +101,7 @@ def library_path(*, rebuild: bool = False) -> Path:
     fd, tmp = tempfile.mkstemp(dir=target.parent, prefix="fastloop.", suffix=".so.tmp")
     os.close(fd)
     cmd = [cc, *_CFLAGS, "-I", str(_C_DIR), "-I", str(hdr), "-o", tmp,
-           str(_C_DIR / "fastloop.c")]
+           str(_C_DIR / "fastloop.c"), str(_C_DIR / "fmi3_shim.c")]
     try:
         proc = subprocess.run(cmd, capture_output=True, text=True)
         if proc.returncode != 0:

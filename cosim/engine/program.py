@@ -105,6 +105,8 @@ def fmi_handle(instance, *, name: str | None = None) -> FmiHandle:
     -------
     >>> h = fmi_handle(fmu)   # doctest: +SKIP
     """
+    if hasattr(instance, "fmi2_handle"):  # an FMI 3.0 slave through the FMI 2.0-shaped shim
+        return instance.fmi2_handle(name=name)
     fmu, comp = None, None
     if hasattr(instance, "dll") and hasattr(instance, "component"):  # fmpy FMU2Slave
         fmu, comp = instance, instance.component

@@ -224,10 +224,7 @@ class MasterAlgorithm(ABC):
         if getattr(self, "parallel", False):
             return "parallel = true steps the components on threads"
         for n, s in zip(self.wiring.names, self.wiring.slaves):
-            if s.info.fmi_version.startswith("3."):
-                return (f"component {n} is an FMI 3.0 FMU; the compiled loop calls the FMI 2.0 "
-                        "API")
-            if not isinstance(s, FmuSlave):
+            if not isinstance(s, FmuSlave) and not hasattr(s, "fmi2_handle"):
                 return f"component {n} is a {type(s).__name__}, not an FMI 2.0 FMU instance"
         return None
 

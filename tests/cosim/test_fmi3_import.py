@@ -2,7 +2,8 @@
 
 The package's own FMI 3.0 export (tests/fmus/test_fmi3_export.py) is the FMI 3.0 FMU
 here: its numerics are those of the FMI 2.0 build, so a system in which some
-components are FMI 3.0 must give the FMI 2.0 system's results bit for bit -- through
+components are FMI 3.0 must give the FMI 2.0 system's results bit for bit, in the Python
+loop and in the compiled loop (through the FMI 2.0-shaped shim) -- through
 fmi3SetFloat64/GetFloat64/DoStep, the der(u) input-derivative variables (Fig. 9 uses
 first-order extrapolation), the FMI 3.0 state functions (iterative coupling rolls back)
 and Int32 parameters.
@@ -60,26 +61,38 @@ def fmi2_runs(tmp_path_factory):
 
 def test_mixed_fmi2_fmi3_system_equals_its_fmi2_twin_in_both_engines(fmi2_runs, tmp_path):
     assert fmi2_runs["compiled"].results.metadata["engine"] == "compiled"
-    mixed = _run(tmp_path, _fig9(), "mixed_python", engine="python")
-    fmus = mixed.results.metadata["fmus"]
-    assert [fmus[n]["fmi_version"] for n in ("rotor", "amb", "tdb")] == ["3.0", "2.0", "3.0"]
-    _same(mixed, fmi2_runs["python"])
-    _same(mixed, fmi2_runs["compiled"])
+    for engine in ("python", "compiled"):
+        mixed = _run(tmp_path, _fig9(), f"mixed_{engine}", engine=engine)
+        meta = mixed.results.metadata
+        assert meta["engine"] == engine and meta["notes"] == []
+        assert [meta["fmus"][n]["fmi_version"] for n in ("rotor", "amb", "tdb")] == [
+            "3.0", "2.0", "3.0"]
+        _same(mixed, fmi2_runs[engine])
+        _same(mixed, fmi2_runs["python"])
     assert np.max(np.abs(mixed.results["tdb.fx"])) > 100.0  # the rotor hits the TDB
-    # the default engine: the compiled loop cannot call FMI 3.0, the run falls back with a note
-    fallback = _run(tmp_path, _fig9(), "mixed_default")
-    assert fallback.results.metadata["engine"] == "python"
-    assert ("engine: python (component rotor is an FMI 3.0 FMU; the compiled loop calls the "
-            "FMI 2.0 API)") in fallback.results.metadata["notes"]
-    _same(fallback, fmi2_runs["compiled"])
+    # the default engine is the compiled loop for FMI 3.0 components too
+    assert _run(tmp_path, _fig9(), "mixed_default").results.metadata["engine"] == "compiled"
 
 
-def test_compiled_engine_demanded_for_fmi3_is_a_one_line_error(tmp_path):
-    path = tmp_path / "c.toml"
-    path.write_text(_fig9(fmi3=("tdb",)))
-    with pytest.raises(ScenarioError, match="component tdb is an FMI 3.0 FMU; the compiled "
-                                            "loop calls the FMI 2.0 API; use engine = 'python'"):
-        run_scenario(path, out_dir=tmp_path / "out", quiet=True, plots=False, engine="compiled")
+def test_fmi3_without_input_derivatives_holds_its_inputs_in_the_compiled_loop(tmp_path):
+    """An FMI 3.0 FMU whose inputs have no der() variables: zero-order hold, with the note,
+    in both engines alike."""
+    src = build_fmu(builtin_component("rotor", ), fmi_version=3, n_substeps=4)
+    plain = tmp_path / "rotor_noder.fmu"
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(plain, "w") as zout:
+        for item in zin.infolist():
+            data = zin.read(item.filename)
+            if item.filename == "modelDescription.xml":
+                data = re.sub(r'(<Float64 name="der\([a-z_]+\)"[^>]*?) derivative="\d+"',
+                              r"\1", data.decode()).encode()
+            zout.writestr(item, data)
+    text = _fig9(0.004, fmi3=()).replace('fmu = "builtin:rotor"', f'fmu = "{plain}"', 1)
+    text = text.replace("build = { n_substeps = 4 }\n", "", 1)
+    runs = [_run(tmp_path, text, f"noder_{e}", engine=e) for e in ("python", "compiled")]
+    for r in runs:
+        assert any("component rotor does not declare canInterpolateInputs" in n
+                   for n in r.results.metadata["notes"])
+    _same(runs[0], runs[1])
 
 
 def test_iterative_coupling_rolls_fmi3_components_back_like_fmi2(tmp_path):
