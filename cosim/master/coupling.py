@@ -65,6 +65,7 @@ from .base import (
     StepPool,
     _default_threads,
 )
+from .probe import probe_rollback
 from .ticks import TICKS_PER_SECOND
 from .wiring import input_derivative_setter
 
@@ -576,8 +577,6 @@ class CoupledJacobi(MasterAlgorithm):
                                   "stepping serially")
         self.states = StateStore(w.slaves)
         if self.uses_rollback:
-            from .probe import probe_rollback
-
             probe_rollback(w.system, w.names, w.slaves, self.h, self.t0 / TICKS_PER_SECOND,
                            what=self.rollback_user)
         self._U_prev: np.ndarray | None = None

@@ -1,7 +1,8 @@
 """Rollback probe: does a component's state save let a step be repeated exactly?
 
 Iterative coupling and adaptive steps roll components back with
-``fmi2GetFMUstate`` / ``fmi2SetFMUstate``. A state save that misses part of the
+``fmi2GetFMUstate`` / ``fmi2SetFMUstate`` (FMI 3.0: ``fmi3GetFMUState`` / ...),
+through the slave's ``get_state`` / ``set_state``. A state save that misses part of the
 component's state (hidden variables a tool does not save) makes them give wrong
 answers without a sign. Before such a master runs, each component is checked
 once at the start point: inputs moved off their values by 1e-6 (relative, so
@@ -28,7 +29,6 @@ import numpy as np
 
 from ..scenario import ScenarioError
 from ..slaves import Slave
-from .coupling import StateStore
 
 __all__ = ["rollback_problem", "probe_rollback"]
 
@@ -43,18 +43,17 @@ def rollback_problem(slave: Slave, t: float, h: float) -> str | None:
     out_vrs = [v.value_reference for v in outs]
     u0 = slave.get_real(in_vrs)
     moved = [u + 1e-6 * (1.0 + abs(u)) for u in u0]
-    store = StateStore([slave])
+    state = slave.get_state()
     try:
-        store.save(t)
         runs = []
         for _ in range(2):
             slave.set_real(in_vrs, moved)
             slave.do_step(t, h)
             runs.append(np.array(slave.get_real(out_vrs), dtype=float))
-            store.restore(t)
+            slave.set_state(state)
         slave.set_real(in_vrs, u0)
     finally:
-        store.free()
+        slave.free_state(state)
     y1, y2 = runs
     differ = [k for k in range(len(outs)) if y1[k].tobytes() != y2[k].tobytes()]
     if not differ:
