@@ -60,8 +60,8 @@ class _Flavour:
 
 
 _FLAVOURS = {
-    2: _Flavour(("fmi2_wrapper.c",), (), ("fmi2Functions.h", "fmi2FunctionTypes.h",
-                                          "fmi2TypesPlatform.h"), "linux64"),
+    2: _Flavour(("fmi2_wrapper.c", "fmi2_unsupported.c"), ("fmi2_instance.h",),
+                ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"), "linux64"),
     3: _Flavour(("fmi3_wrapper.c", "fmi3_unsupported.c"), ("fmi3_instance.h",),
                 ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h"), "x86_64-linux"),
 }

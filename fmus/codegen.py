@@ -1,7 +1,7 @@
 """CasADi -> C for one component: the one-step map, outputs and discrete update.
 
 The generated C holds only the component's numerics; everything FMI lives in
-the shared wrapper in ``c/`` (FMI API in ``fmi2_wrapper.c``, numerics in
+the shared wrapper in ``c/`` (FMI API in ``fmi2_wrapper.c`` / ``fmi3_wrapper.c``, numerics in
 ``rc_model.c``). ``model_config.h`` carries sizes,
 value-reference layout, start values and names.
 """

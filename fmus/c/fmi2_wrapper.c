@@ -15,19 +15,10 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "fmi2Functions.h"
-#include "rc_model.h"
+#include "fmi2_instance.h"
 #include "rc_registry.h"
 
-#define INSTANCE_MAGIC 0x52434649u /* "RCFI" */
 
-typedef struct Instance {
-    unsigned magic;
-    char *name;
-    fmi2CallbackFunctions cb;
-    int logging_on;
-    Model m;
-} Instance;
 
 static void log_msg(Instance *inst, fmi2Status status, const char *category, const char *fmt, ...) {
     char buf[1024];
@@ -62,7 +53,7 @@ static void report_freed(const unsigned char *saved, const char *name, const cha
     if (s.logger) s.logger(s.env, name, fmi2Error, "logStatusError", msg);
 }
 
-static fmi2Status fail(Instance *inst, const char *fmt, ...) {
+fmi2Status rc2_fail(Instance *inst, const char *fmt, ...) {
     char buf[900];
     va_list ap;
     va_start(ap, fmt);
@@ -72,7 +63,7 @@ static fmi2Status fail(Instance *inst, const char *fmt, ...) {
     return fmi2Error;
 }
 
-static const char *mode_name(int m) {
+const char *rc2_mode_name(int m) {
     switch (m) {
     case MODE_INSTANTIATED: return "instantiated";
     case MODE_INITIALIZATION: return "initialization mode";
@@ -82,21 +73,6 @@ static const char *mode_name(int m) {
     default: return "unknown";
     }
 }
-
-/* Validate the instance pointer and the current mode. */
-#define CHECK(c, func, allowed)                                                        \
-    Instance *inst = (Instance *)(c);                                                  \
-    do {                                                                               \
-        if (!rc_is_live(c)) {                                                          \
-            rc_report_dead(c, func);                                                   \
-            return fmi2Error;                                                          \
-        }                                                                              \
-        if (!(inst->m.d.mode & (allowed))) {                                           \
-            if (inst->m.d.mode == MODE_ERROR)                                          \
-                return fail(inst, "%s: not allowed after an error (call fmi2Reset)", func); \
-            return fail(inst, "%s: not allowed in state %s", func, mode_name(inst->m.d.mode)); \
-        }                                                                              \
-    } while (0)
 
 /* ------------------------------------------------------------------------- */
 /* Inquire platform and version */
@@ -108,11 +84,11 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nC
                                const fmi2String categories[]) {
     size_t i;
     CHECK(c, "fmi2SetDebugLogging", ANY_MODE);
-    if (nCategories > 0 && !categories) return fail(inst, "fmi2SetDebugLogging: categories is NULL");
+    if (nCategories > 0 && !categories) return rc2_fail(inst, "fmi2SetDebugLogging: categories is NULL");
     for (i = 0; i < nCategories; i++) {
         if (!categories[i] || (strcmp(categories[i], "logAll") && strcmp(categories[i], "logStatusError") &&
                                strcmp(categories[i], "logStatusWarning") && strcmp(categories[i], "logEvents")))
-            return fail(inst, "fmi2SetDebugLogging: unknown log category '%s'", categories[i] ? categories[i] : "(null)");
+            return rc2_fail(inst, "fmi2SetDebugLogging: unknown log category '%s'", categories[i] ? categories[i] : "(null)");
     }
     inst->logging_on = loggingOn ? 1 : 0;
     return fmi2OK;
@@ -185,9 +161,9 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
                                fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
     CHECK(c, "fmi2SetupExperiment", MODE_INSTANTIATED);
     (void)toleranceDefined; (void)tolerance;
-    if (!isfinite(startTime)) return fail(inst, "fmi2SetupExperiment: start time is not finite");
+    if (!isfinite(startTime)) return rc2_fail(inst, "fmi2SetupExperiment: start time is not finite");
     if (stopTimeDefined && !(stopTime >= startTime))
-        return fail(inst, "fmi2SetupExperiment: stop time %g is before start time %g", stopTime, startTime);
+        return rc2_fail(inst, "fmi2SetupExperiment: stop time %g is before start time %g", stopTime, startTime);
     inst->m.d.t = startTime;
     return fmi2OK;
 }
@@ -201,7 +177,7 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     CHECK(c, "fmi2ExitInitializationMode", MODE_INITIALIZATION);
-    if (rc_exit_initialization(&inst->m)) return fail(inst, "fmi2ExitInitializationMode: %s", inst->m.msg);
+    if (rc_exit_initialization(&inst->m)) return rc2_fail(inst, "fmi2ExitInitializationMode: %s", inst->m.msg);
     inst->m.d.mode = MODE_STEP_COMPLETE;
     return fmi2OK;
 }
@@ -225,14 +201,14 @@ fmi2Status fmi2Reset(fmi2Component c) {
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
     CHECK(c, "fmi2GetReal", GET_MODES | MODE_INSTANTIATED);
-    if (rc_get_reals(&inst->m, "fmi2GetReal", vr, nvr, value)) return fail(inst, "%s", inst->m.msg);
+    if (rc_get_reals(&inst->m, "fmi2GetReal", vr, nvr, value)) return rc2_fail(inst, "%s", inst->m.msg);
     return fmi2OK;
 }
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]) {
     CHECK(c, "fmi2SetReal", MODE_INSTANTIATED | MODE_INITIALIZATION | MODE_STEP_COMPLETE);
     if (rc_set_reals(&inst->m, "fmi2SetReal", "fmi2SetFMUstate", vr, nvr, value))
-        return fail(inst, "%s", inst->m.msg);
+        return rc2_fail(inst, "%s", inst->m.msg);
     return fmi2OK;
 }
 
@@ -240,9 +216,9 @@ fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
     size_t i;
     CHECK(c, "fmi2GetInteger", GET_MODES | MODE_INSTANTIATED);
     if (nvr == 0) return fmi2OK;
-    if (!vr || !value) return fail(inst, "fmi2GetInteger: vr or value is NULL");
+    if (!vr || !value) return rc2_fail(inst, "fmi2GetInteger: vr or value is NULL");
     for (i = 0; i < nvr; i++) {
-        if (vr[i] != 0) return fail(inst, "fmi2GetInteger: unknown value reference %u", vr[i]);
+        if (vr[i] != 0) return rc2_fail(inst, "fmi2GetInteger: unknown value reference %u", vr[i]);
         value[i] = inst->m.d.n_substeps;
     }
     return fmi2OK;
@@ -252,48 +228,34 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
     size_t i;
     CHECK(c, "fmi2SetInteger", MODE_INSTANTIATED | MODE_INITIALIZATION);
     if (nvr == 0) return fmi2OK;
-    if (!vr || !value) return fail(inst, "fmi2SetInteger: vr or value is NULL");
+    if (!vr || !value) return rc2_fail(inst, "fmi2SetInteger: vr or value is NULL");
     for (i = 0; i < nvr; i++) {
-        if (vr[i] != 0) return fail(inst, "fmi2SetInteger: unknown value reference %u", vr[i]);
+        if (vr[i] != 0) return rc2_fail(inst, "fmi2SetInteger: unknown value reference %u", vr[i]);
         if (value[i] < 1 || value[i] > 100000000)
-            return fail(inst, "fmi2SetInteger: n_substeps: expected 1..1e8, found %d", value[i]);
+            return rc2_fail(inst, "fmi2SetInteger: n_substeps: expected 1..1e8, found %d", value[i]);
     }
     for (i = 0; i < nvr; i++) inst->m.d.n_substeps = value[i];
     return fmi2OK;
 }
-
-/* No Boolean or String variables: any value reference is unknown. */
-#define NO_VARIABLES(func, type)                                                                  \
-    fmi2Status func(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, type value[]) {   \
-        CHECK(c, #func, ANY_MODE);                                                                \
-        (void)value;                                                                              \
-        if (nvr == 0) return fmi2OK;                                                              \
-        return fail(inst, #func ": unknown value reference %u (no %s variables)", vr ? vr[0] : 0, \
-                    strstr(#func, "Boolean") ? "Boolean" : "String");                             \
-    }
-NO_VARIABLES(fmi2GetBoolean, fmi2Boolean)
-NO_VARIABLES(fmi2SetBoolean, const fmi2Boolean)
-NO_VARIABLES(fmi2GetString, fmi2String)
-NO_VARIABLES(fmi2SetString, const fmi2String)
 
 /* ------------------------------------------------------------------------- */
 /* FMU state: a plain copy of Dyn */
 
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
     CHECK(c, "fmi2GetFMUstate", MODE_INSTANTIATED | MODE_INITIALIZATION | MODE_STEP_COMPLETE | MODE_TERMINATED);
-    if (rc_state_get(&inst->m, "fmi2GetFMUstate", FMUstate)) return fail(inst, "%s", inst->m.msg);
+    if (rc_state_get(&inst->m, "fmi2GetFMUstate", FMUstate)) return rc2_fail(inst, "%s", inst->m.msg);
     return fmi2OK;
 }
 
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
     CHECK(c, "fmi2SetFMUstate", MODE_INSTANTIATED | MODE_INITIALIZATION | MODE_STEP_COMPLETE | MODE_TERMINATED | MODE_ERROR);
-    if (rc_state_set(&inst->m, "fmi2SetFMUstate", FMUstate)) return fail(inst, "%s", inst->m.msg);
+    if (rc_state_set(&inst->m, "fmi2SetFMUstate", FMUstate)) return rc2_fail(inst, "%s", inst->m.msg);
     return fmi2OK;
 }
 
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
     CHECK(c, "fmi2FreeFMUstate", ANY_MODE);
-    if (!FMUstate) return fail(inst, "fmi2FreeFMUstate: FMUstate is NULL");
+    if (!FMUstate) return rc2_fail(inst, "fmi2FreeFMUstate: FMUstate is NULL");
     free(*FMUstate);
     *FMUstate = NULL;
     return fmi2OK;
@@ -301,7 +263,7 @@ fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size) {
     CHECK(c, "fmi2SerializedFMUstateSize", ANY_MODE);
-    if (!FMUstate || !size) return fail(inst, "fmi2SerializedFMUstateSize: NULL argument");
+    if (!FMUstate || !size) return rc2_fail(inst, "fmi2SerializedFMUstateSize: NULL argument");
     *size = rc_serialized_size();
     return fmi2OK;
 }
@@ -309,23 +271,15 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, si
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[], size_t size) {
     CHECK(c, "fmi2SerializeFMUstate", ANY_MODE);
     if (rc_serialize(&inst->m, "fmi2SerializeFMUstate", FMUstate, (unsigned char *)serializedState, size))
-        return fail(inst, "%s", inst->m.msg);
+        return rc2_fail(inst, "%s", inst->m.msg);
     return fmi2OK;
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size, fmi2FMUstate *FMUstate) {
     CHECK(c, "fmi2DeSerializeFMUstate", ANY_MODE);
     if (rc_deserialize(&inst->m, "fmi2DeSerializeFMUstate", (const unsigned char *)serializedState, size, FMUstate))
-        return fail(inst, "%s", inst->m.msg);
+        return rc2_fail(inst, "%s", inst->m.msg);
     return fmi2OK;
-}
-
-fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[], size_t nUnknown,
-                                        const fmi2ValueReference vKnown_ref[], size_t nKnown,
-                                        const fmi2Real dvKnown[], fmi2Real dvUnknown[]) {
-    CHECK(c, "fmi2GetDirectionalDerivative", ANY_MODE);
-    (void)vUnknown_ref; (void)nUnknown; (void)vKnown_ref; (void)nKnown; (void)dvKnown; (void)dvUnknown;
-    return fail(inst, "fmi2GetDirectionalDerivative: not provided (providesDirectionalDerivative=false)");
 }
 
 /* ------------------------------------------------------------------------- */
@@ -336,14 +290,14 @@ fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference
     size_t i;
     CHECK(c, "fmi2SetRealInputDerivatives", MODE_INITIALIZATION | MODE_STEP_COMPLETE);
     if (nvr == 0) return fmi2OK;
-    if (!vr || !order || !value) return fail(inst, "fmi2SetRealInputDerivatives: NULL argument");
+    if (!vr || !order || !value) return rc2_fail(inst, "fmi2SetRealInputDerivatives: NULL argument");
     for (i = 0; i < nvr; i++) {
         if (vr[i] < VR_U || vr[i] >= VR_Y)
-            return fail(inst, "fmi2SetRealInputDerivatives: value reference %u is not an input", vr[i]);
+            return rc2_fail(inst, "fmi2SetRealInputDerivatives: value reference %u is not an input", vr[i]);
         if (order[i] != 1)
-            return fail(inst, "fmi2SetRealInputDerivatives: %s: only order 1 is supported, found %d", rc_vr_name(vr[i]), order[i]);
+            return rc2_fail(inst, "fmi2SetRealInputDerivatives: %s: only order 1 is supported, found %d", rc_vr_name(vr[i]), order[i]);
         if (!isfinite(value[i]))
-            return fail(inst, "fmi2SetRealInputDerivatives: %s: expected a finite value, found %g", rc_vr_name(vr[i]), value[i]);
+            return rc2_fail(inst, "fmi2SetRealInputDerivatives: %s: expected a finite value, found %g", rc_vr_name(vr[i]), value[i]);
     }
     for (i = 0; i < nvr; i++) inst->m.d.du[vr[i] - VR_U] = value[i];
     return fmi2OK;
@@ -354,7 +308,7 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
     int r;
     CHECK(c, "fmi2GetRealOutputDerivatives", MODE_INITIALIZATION | MODE_STEP_COMPLETE | MODE_TERMINATED);
     r = rc_get_output_derivatives(&inst->m, "fmi2GetRealOutputDerivatives", vr, nvr, order, value);
-    if (r < 0) return fail(inst, "%s", inst->m.msg);
+    if (r < 0) return rc2_fail(inst, "%s", inst->m.msg);
     if (r > 0) {
         log_msg(inst, fmi2Warning, "logStatusWarning", "%s", inst->m.msg);
         return fmi2Warning;
@@ -367,52 +321,14 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     CHECK(c, "fmi2DoStep", MODE_STEP_COMPLETE);
     (void)noSetFMUStatePriorToCurrentPoint;
     if (!(communicationStepSize > 0.0) || !isfinite(communicationStepSize))
-        return fail(inst, "fmi2DoStep: expected a step size > 0, found %g", communicationStepSize);
+        return rc2_fail(inst, "fmi2DoStep: expected a step size > 0, found %g", communicationStepSize);
     if (!isfinite(currentCommunicationPoint) ||
         fabs(currentCommunicationPoint - inst->m.d.t) > 1e-9 * (1.0 + fabs(inst->m.d.t)))
-        return fail(inst, "fmi2DoStep: expected communication point %.17g but was %.17g", inst->m.d.t, currentCommunicationPoint);
+        return rc2_fail(inst, "fmi2DoStep: expected communication point %.17g but was %.17g", inst->m.d.t, currentCommunicationPoint);
     if (rc_do_step(&inst->m, currentCommunicationPoint, communicationStepSize, "fmi2DoStep")) {
-        fail(inst, "%s", inst->m.msg);
+        rc2_fail(inst, "%s", inst->m.msg);
         inst->m.d.mode = MODE_ERROR;
         return fmi2Error;
     }
     return fmi2OK;
-}
-
-fmi2Status fmi2CancelStep(fmi2Component c) {
-    CHECK(c, "fmi2CancelStep", ANY_MODE);
-    return fail(inst, "fmi2CancelStep: doStep always completes synchronously");
-}
-
-fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
-    CHECK(c, "fmi2GetStatus", ANY_MODE);
-    if (!value) return fail(inst, "fmi2GetStatus: value is NULL");
-    if (s == fmi2DoStepStatus) { *value = inst->m.d.mode == MODE_ERROR ? fmi2Error : fmi2OK; return fmi2OK; }
-    return fail(inst, "fmi2GetStatus: status kind %d not provided", (int)s);
-}
-
-fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
-    CHECK(c, "fmi2GetRealStatus", ANY_MODE);
-    if (!value) return fail(inst, "fmi2GetRealStatus: value is NULL");
-    if (s == fmi2LastSuccessfulTime) { *value = inst->m.d.t; return fmi2OK; }
-    return fail(inst, "fmi2GetRealStatus: status kind %d not provided", (int)s);
-}
-
-fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
-    CHECK(c, "fmi2GetIntegerStatus", ANY_MODE);
-    (void)s; (void)value;
-    return fail(inst, "fmi2GetIntegerStatus: not provided");
-}
-
-fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
-    CHECK(c, "fmi2GetBooleanStatus", ANY_MODE);
-    if (!value) return fail(inst, "fmi2GetBooleanStatus: value is NULL");
-    if (s == fmi2Terminated) { *value = fmi2False; return fmi2OK; }
-    return fail(inst, "fmi2GetBooleanStatus: status kind %d not provided", (int)s);
-}
-
-fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
-    CHECK(c, "fmi2GetStringStatus", ANY_MODE);
-    (void)s; (void)value;
-    return fail(inst, "fmi2GetStringStatus: not provided");
 }
