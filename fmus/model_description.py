@@ -1,4 +1,4 @@
-"""``modelDescription.xml`` for a component's FMI 2.0 Co-Simulation FMU."""
+"""``modelDescription.xml`` for a component's FMI 2.0 Co-Simulation FMU (3.0: ``model_description3``)."""
 
 from __future__ import annotations
 
@@ -8,9 +8,10 @@ from dataclasses import dataclass
 from .. import __version__
 from ..models.component import Component
 
+from .structure import output_dependencies
 from .units import parse_unit
 
-__all__ = ["model_description_xml", "VariableLayout"]
+__all__ = ["model_description_xml", "VariableLayout", "unit_definitions", "log_categories"]
 
 
 @dataclass(frozen=True)
@@ -44,6 +45,33 @@ def _fmt(v: float) -> str:
     return repr(float(v))
 
 
+def unit_definitions(root, c: Component, extra=None) -> None:
+    """``UnitDefinitions`` for every unit the component uses (same in FMI 2.0 and 3.0).
+
+    ``extra`` maps further unit names to :class:`~rotorcosim.fmus.units.UnitInfo`.
+    """
+    units = dict(extra or {})
+    for v in (*c.parameters, *c.inputs, *c.outputs, *c.states, *c.discrete_states):
+        if v.unit and v.unit not in units:
+            units[v.unit] = parse_unit(v.unit)
+    if not units:
+        return
+    ud = ET.SubElement(root, "UnitDefinitions")
+    for name, info in sorted(units.items()):
+        u = ET.SubElement(ud, "Unit", {"name": name})
+        attrs = {k: str(e) for k, e in info.exponents.items()}
+        if info.factor != 1.0:
+            attrs["factor"] = _fmt(info.factor)
+        ET.SubElement(u, "BaseUnit", attrs)
+
+
+def log_categories(root) -> None:
+    lc = ET.SubElement(root, "LogCategories")
+    for name, desc in (("logStatusError", "errors"), ("logStatusWarning", "warnings"),
+                       ("logEvents", "events"), ("logAll", "everything")):
+        ET.SubElement(lc, "Category", {"name": name, "description": desc})
+
+
 def model_description_xml(component: Component, *, guid: str, model_identifier: str,
                           source_files: list[str], n_substeps: int,
                           default_step: float | None = None) -> str:
@@ -65,7 +93,7 @@ def model_description_xml(component: Component, *, guid: str, model_identifier: 
         "needsExecutionTool": "false",
         "canHandleVariableCommunicationStepSize": "true",
         "canInterpolateInputs": "true",
-        "maxOutputDerivativeOrder": "0",
+        "maxOutputDerivativeOrder": "1",
         "canRunAsynchronuously": "false",
         "canBeInstantiatedOnlyOncePerProcess": "false",
         "canNotUseMemoryManagementFunctions": "true",
@@ -77,23 +105,8 @@ def model_description_xml(component: Component, *, guid: str, model_identifier: 
     for name in source_files:
         ET.SubElement(sf, "File", {"name": name})
 
-    units = {}
-    for v in (*c.parameters, *c.inputs, *c.outputs, *c.states, *c.discrete_states):
-        if v.unit and v.unit not in units:
-            units[v.unit] = parse_unit(v.unit)
-    if units:
-        ud = ET.SubElement(root, "UnitDefinitions")
-        for name, info in sorted(units.items()):
-            u = ET.SubElement(ud, "Unit", {"name": name})
-            attrs = {k: str(e) for k, e in info.exponents.items()}
-            if info.factor != 1.0:
-                attrs["factor"] = _fmt(info.factor)
-            ET.SubElement(u, "BaseUnit", attrs)
-
-    lc = ET.SubElement(root, "LogCategories")
-    for name, desc in (("logStatusError", "errors"), ("logStatusWarning", "warnings"),
-                       ("logEvents", "events"), ("logAll", "everything")):
-        ET.SubElement(lc, "Category", {"name": name, "description": desc})
+    unit_definitions(root, c)
+    log_categories(root)
 
     de = {"startTime": "0.0"}
     if default_step:
@@ -128,9 +141,10 @@ def model_description_xml(component: Component, *, guid: str, model_identifier: 
             d["nominal"] = _fmt(nominal)
         return d
 
+    param_index = []
     for k, q in enumerate(c.parameters):
-        var(q.name, lay.vr_p + k, "parameter", "tunable" if q.tunable else "fixed", "exact",
-            q.description, real(q.unit, q.value, *q.bounds))
+        param_index.append(var(q.name, lay.vr_p + k, "parameter", "tunable" if q.tunable else "fixed", "exact",
+            q.description, real(q.unit, q.value, *q.bounds)))
     input_index = []
     for k, i in enumerate(c.inputs):
         input_index.append(var(i.name, lay.vr_u + k, "input", "continuous", None, i.description,
@@ -139,25 +153,42 @@ def model_description_xml(component: Component, *, guid: str, model_identifier: 
     for k, o in enumerate(c.outputs):
         output_index.append(var(o.name, lay.vr_y + k, "output", "continuous", "calculated",
                                 o.description, real(o.unit)))
+    state_index = []
     for k, s in enumerate(c.states):
-        var(s.name, lay.vr_x + k, "local", "continuous", "exact", s.description or "state",
-            real(s.unit, s.start, nominal=s.nominal))
+        state_index.append(var(s.name, lay.vr_x + k, "local", "continuous", "exact", s.description or "state",
+            real(s.unit, s.start, nominal=s.nominal)))
+    dstate_index = []
     for k, s in enumerate(c.discrete_states):
-        var(s.name, lay.vr_xd + k, "local", "discrete", "exact",
-            s.description or "discrete state", real(s.unit, s.start))
+        dstate_index.append(var(s.name, lay.vr_xd + k, "local", "discrete", "exact",
+                                s.description or "discrete state", real(s.unit, s.start)))
     var("n_substeps", 0, "parameter", "fixed", "exact",
         "integrator substeps per communication step", {"start": str(int(n_substeps)), "min": "1"},
         tag="Integer")
 
-    ms = ET.SubElement(root, "ModelStructure")
-    outs = ET.SubElement(ms, "Outputs")
-    for k, o in enumerate(c.outputs):
-        deps = " ".join(str(input_index[j]) for j in o.depends_on)
-        ET.SubElement(outs, "Unknown", {"index": str(output_index[k]), "dependencies": deps})
-    init = ET.SubElement(ms, "InitialUnknowns")
-    for k in range(c.n_y):
-        ET.SubElement(init, "Unknown", {"index": str(output_index[k])})
+    _model_structure(root, c, input_index, output_index,
+                     {"inputs": input_index, "parameters": param_index, "states": state_index,
+                      "discrete_states": dstate_index})
 
     ET.indent(root)
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
 
+
+
+def _model_structure(root, c: Component, input_index, output_index, index_of) -> None:
+    """``Outputs`` (direct feedthrough from inputs) and ``InitialUnknowns``.
+
+    The initial value of an output (``initial="calculated"``) depends on the
+    inputs, parameters and states (all ``initial="exact"``) that appear in its
+    equation; both lists come from the sparsity of ``g``.
+    """
+    deps = output_dependencies(c)
+    ms = ET.SubElement(root, "ModelStructure")
+    outs = ET.SubElement(ms, "Outputs")
+    for k, d in enumerate(deps):
+        listed = " ".join(str(input_index[j]) for j in d.inputs)
+        ET.SubElement(outs, "Unknown", {"index": str(output_index[k]), "dependencies": listed})
+    init = ET.SubElement(ms, "InitialUnknowns")
+    for k, d in enumerate(deps):
+        known = sorted(index_of[kind][j] for kind in index_of for j in getattr(d, kind))
+        ET.SubElement(init, "Unknown", {"index": str(output_index[k]),
+                                        "dependencies": " ".join(map(str, known))})
