@@ -36,7 +36,7 @@ def cmd_build(args) -> int:
     t0 = time.perf_counter()
     for name in names:
         try:
-            path = build_fmu(builtin_component(name), args.out)
+            path = build_fmu(builtin_component(name), args.out, fmi_version=args.fmi)
         except (ComponentError, BuildError) as exc:
             return _err(str(exc))
         info = last_build_info()
@@ -130,11 +130,14 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
 
     b = sub.add_parser("build", help="build builtin component FMUs and print their paths",
-                       description="Build FMI 2.0 Co-Simulation FMUs of builtin components "
-                                   "(all when none is named). Builds are cached by content "
-                                   "hash; --out copies the FMUs into DIR.")
+                       description="Build FMI 2.0 (or, with --fmi 3, FMI 3.0) Co-Simulation "
+                                   "FMUs of builtin components (all when none is named). Builds "
+                                   "are cached by content hash; --out copies the FMUs into DIR "
+                                   "(both versions have the same file name: use one DIR each).")
     b.add_argument("components", nargs="*", metavar="COMPONENT", help="builtin component names")
     b.add_argument("--out", metavar="DIR", help="copy the FMUs into DIR")
+    b.add_argument("--fmi", type=int, choices=(2, 3), default=2,
+                   help="FMI version of the FMUs (default 2)")
     b.add_argument("-q", "--quiet", action="store_true", help="no timing summary")
     b.set_defaults(func=cmd_build)
 

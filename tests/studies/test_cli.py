@@ -31,6 +31,16 @@ def test_build_validate_info(tmp_path, capsys):
     assert "fx" in out and "input" in out and "N/m" in out
 
 
+def test_build_fmi3(tmp_path, capsys):
+    from fmpy import read_model_description
+
+    assert main(["build", "jeffcott", "--fmi", "3", "--out", str(tmp_path), "-q"]) == 0
+    path = tmp_path / "jeffcott.fmu"
+    assert str(path) in capsys.readouterr().out
+    assert read_model_description(str(path)).fmiVersion == "3.0"
+    assert main(["validate", str(path)]) == 0
+
+
 def test_build_unknown_component(capsys):
     assert main(["build", "nosuch"]) == 2
     err = capsys.readouterr().err
