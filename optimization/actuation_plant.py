@@ -16,7 +16,6 @@ Example
 
 from __future__ import annotations
 
-import cmath
 import math
 from dataclasses import dataclass
 from typing import Literal, Mapping
@@ -90,6 +89,9 @@ class SynchronousAMB:
         Length limit of the control-current vector (A).
     describing_function:
         ``(w[2], i_ff[2]) -> F1[2]`` (m, A -> N) for the nonlinear model, else ``None``.
+    identified:
+        The identified controller (:class:`~.identify.IdentifiedController`) whose
+        response it uses, else ``None`` (the controller's equations).
     """
 
     model: AMBModel
@@ -101,6 +103,7 @@ class SynchronousAMB:
     feedback_current: complex
     max_control_current: float
     describing_function: ca.Function | None = None
+    identified: object | None = None
 
     def force(self, w, counter):
         """First-harmonic AMB force (N, rotating frame) at ``w`` with counter-force ``counter``.
@@ -120,27 +123,17 @@ def _amb_parameters(pole_model: PoleModel, parameters: Mapping[str, float] | Non
 
 
 def _amb_transfers(P: Mapping[str, float], omega: float):
-    """``(G, H)``: current demand per metre (PID at ``exp(i omega Ts)`` after the sensor lag)
+    """``(G, H)``: current demand per metre (the controller's response, sensor lag and PID)
     and delivered current per demand (zero-order hold and amplifier lag) at ``omega``."""
-    from ..models.bearings.amb_controller import pid_gains
+    from ..models.bearings.amb_controller import controller_frequency_response, \
+        sample_hold_response
+    from ..models.bearings.linear import first_order_lag_response
 
-    c = "controller."
-    Ts = P[c + "sample_period"]
-    g = pid_gains(P[c + "omega_n"], P[c + "zeta"], P[c + "plant_current_gain"],
-                  P[c + "plant_negative_stiffness"], P[c + "plant_mass"], sample_period=Ts,
-                  sensor_bandwidth=P[c + "sensor_bandwidth"],
-                  amplifier_bandwidth=P[c + "plant_amplifier_bandwidth"],
-                  integral_frequency=P[c + "integral_frequency"])
-    kp = P[c + "kp_override"] if P[c + "kp_override"] >= 0 else g.kp
-    ki = P[c + "ki_override"] if P[c + "ki_override"] >= 0 else g.ki
-    kd = P[c + "kd_override"] if P[c + "kd_override"] >= 0 else g.kd
-    s = 1j * omega
-    z = cmath.exp(s * Ts)
-    C = kp + ki * Ts / (z - 1.0) + kd * (1.0 - 1.0 / z) / Ts
-    sensor = P[c + "sensor_bandwidth"] / (s + P[c + "sensor_bandwidth"])
-    wa = P["actuator.amplifier_bandwidth"]
-    hold = (1.0 - cmath.exp(-s * Ts)) / (s * Ts) * wa / (s + wa)
-    return C * sensor, hold
+    ctrl = {k.split(".", 1)[1]: v for k, v in P.items() if k.startswith("controller.")}
+    G = controller_frequency_response(ctrl, omega)
+    hold = sample_hold_response(ctrl["sample_period"], omega) * \
+        first_order_lag_response(P["actuator.amplifier_bandwidth"], omega)
+    return G, hold
 
 
 def _magnetics(P: Mapping[str, float]):
@@ -165,7 +158,10 @@ def _describing_function(P, pole_model: PoleModel, G: complex, H: complex,
     w = ca.SX.sym("w", 2)
     iff = ca.SX.sym("i_ff", 2)
     u = -_cmul(G, w) + iff
-    ux, uy = smooth_vector_clamp(u[0], u[1], i_lim, width=1e-3 * i_lim)
+    if math.isfinite(i_lim):
+        ux, uy = smooth_vector_clamp(u[0], u[1], i_lim, width=1e-3 * i_lim)
+    else:  # an identified controller without a declared current limit
+        ux, uy = u[0], u[1]
     cur = _cmul(H, ca.vertcat(ux, uy))
     acc = ca.SX.zeros(2)
     for k in range(samples):
@@ -181,6 +177,8 @@ def _describing_function(P, pole_model: PoleModel, G: complex, H: complex,
 def synchronous_amb(problem: ContactProblem, *, model: AMBModel = "describing-function",
                     pole_model: PoleModel = "independent",
                     parameters: Mapping[str, float] | None = None,
+                    values: Mapping[str, float] | None = None,
+                    controller=None,
                     samples: int = 16) -> SynchronousAMB:
     """The AMB for synchronous orbits at ``problem.speed``.
 
@@ -194,6 +192,15 @@ def synchronous_amb(problem: ContactProblem, *, model: AMBModel = "describing-fu
     pole_model, parameters:
         The builtin ``amb``'s magnetic circuit and parameter overrides
         (``"controller.zeta"``...), as in a scenario's ``build``/``parameters``.
+    values:
+        All parameter values (``controller.*``, ``actuator.*``) instead of the
+        builtin ``amb`` with ``parameters``: a split AMB's components.
+    controller:
+        An object with ``at(omega) -> G`` (A/m; :class:`~.identify.IdentifiedController`),
+        the current demand per metre of displacement
+        *including* the controller's output hold, for a controller identified
+        from its FMU (:mod:`.identify`); then the hold is not applied again, and
+        ``values`` needs only ``actuator.*`` and ``controller.max_control_current``.
     samples:
         Points per revolution of the describing function's harmonic balance.
 
@@ -217,24 +224,32 @@ def synchronous_amb(problem: ContactProblem, *, model: AMBModel = "describing-fu
                               Z / k_i, math.inf)
     if int(samples) != samples or samples < 8:
         raise ComponentError(f"synchronous_amb: samples: expected an integer >= 8, found {samples}")
-    P = _amb_parameters(pole_model, parameters)
+    P = dict(values) if values is not None else _amb_parameters(pole_model, parameters)
     from ..models.bearings.amb_actuator import actuator_linearization, amb_actuator
 
     act = amb_actuator(pole_model=pole_model, parameters={k.split(".", 1)[1]: v for k, v in
                                                          P.items() if k.startswith("actuator.")})
     lin = actuator_linearization(act, pole_model=pole_model)
 
+    def transfers(omega):
+        if controller is None:
+            return _amb_transfers(P, omega)
+        from ..models.bearings.linear import first_order_lag_response
+
+        return controller.at(omega), first_order_lag_response(P["actuator.amplifier_bandwidth"],
+                                                           omega)
+
     def Z_of(omega):
-        G, H = _amb_transfers(P, omega)
+        G, H = transfers(omega)
         return lin.current_gain * H * G - lin.negative_stiffness
 
-    G, H = _amb_transfers(P, W)
+    G, H = transfers(W)
     h = 1e-4 * W
     slope = (Z_of(W + h) - Z_of(W - h)) / (2.0 * h)
     df = _describing_function(P, pole_model, G, H, int(samples)) \
         if model == "describing-function" else None
     return SynchronousAMB(model, W, Z_of(W), slope, H, lin.current_gain, G,
-                          P["controller.max_control_current"], df)
+                          P["controller.max_control_current"], df, controller)
 
 
 # =============================================================================
@@ -282,21 +297,22 @@ def tdb_drive(problem: ContactProblem, *, prescribed: bool = False,
     -------
     >>> from rotorcosim.optimization.problem import table1_problem
     >>> d = tdb_drive(table1_problem())
+    >>> import cmath
     >>> round(abs(d.coupling_gain), 4), round(math.degrees(cmath.phase(d.coupling_gain)), 2)
     (0.9889, -12.11)
     """
     if prescribed:
         return TDBDrive(1.0 + 0j, 1.0 + 0j, 0j, 0.0, prescribed=True)
     from ..models.bearings.hydraulic import coupling_frequency_response
+    from ..models.bearings.tdb import mount_frequency_response
     from ..models.table1 import table1_parameters
 
     t = {**table1_parameters("tdb"), **dict(parameters or {})}
     W = problem.speed
     Hc = coupling_frequency_response(W, corner=t["coupling_corner_frequency"],
                                      damping=t["coupling_damping"])
-    zb = complex(problem.k_b - problem.m_b * W * W, problem.c_b * W)
-    T = complex(problem.k_b, problem.c_b * W) / zb
-    return TDBDrive(Hc, T, 1.0 / zb, t["base_mass"], t["coupling_corner_frequency"],
+    Hb, T = mount_frequency_response(W, k_b=problem.k_b, c_b=problem.c_b, m_b=problem.m_b)
+    return TDBDrive(Hc, T, Hb, t["base_mass"], t["coupling_corner_frequency"],
                     t["coupling_damping"])
 
 

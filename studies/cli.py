@@ -3,7 +3,7 @@
 ::
 
     rotorcosim build [COMPONENT ...] [--out DIR]   build builtin component FMUs
-    rotorcosim validate FMU ...                    validate FMUs (non-zero exit on problems)
+    rotorcosim validate FMU ...                    validate FMUs as run meets them (exit 1 on errors)
     rotorcosim info FMU                            variables, units, causality
     rotorcosim run [SCENARIO] [--out DIR]          the main job (default scenario: fig9)
     rotorcosim sweep SCENARIO --param NAME=A:B:N   parameter sweep on Dask
@@ -55,7 +55,7 @@ def cmd_build(args) -> int:
     t0 = time.perf_counter()
     for name in names:
         try:
-            path = build_fmu(builtin_component(name), args.out)
+            path = build_fmu(builtin_component(name), args.out, fmi_version=args.fmi)
         except (ComponentError, BuildError) as exc:
             return _err(str(exc))
         info = last_build_info()
@@ -67,15 +67,23 @@ def cmd_build(args) -> int:
 
 
 def cmd_validate(args) -> int:
-    from ..fmus.validate import validate
+    """Every problem with the severity ``run`` gives it and the check that found it.
+
+    Exit 1 if some FMU has an error (``run`` would refuse it or fail on it); warnings
+    alone (``run`` goes on) exit 0.
+    """
+    from ..fmus.validate import check_fmu
 
     n_bad = 0
     for fmu in args.fmus:
-        problems = validate(fmu)
-        if problems:
+        problems = check_fmu(fmu)
+        for p in problems:
+            print(p)
+        errors = sum(p.severity == "error" for p in problems)
+        if errors:
             n_bad += 1
-            for p in problems:
-                print(p)
+        elif problems:
+            print(f"{fmu}: OK for run, {len(problems)} warning(s)")
         else:
             print(f"{fmu}: OK")
     return 1 if n_bad else 0
@@ -141,18 +149,26 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
 
     b = sub.add_parser("build", help="build builtin component FMUs and print their paths",
-                       description="Build FMI 2.0 Co-Simulation FMUs of builtin components "
-                                   "(all when none is named). Builds are cached by content "
-                                   "hash; --out copies the FMUs into DIR.")
+                       description="Build FMI 2.0 (or, with --fmi 3, FMI 3.0) Co-Simulation "
+                                   "FMUs of builtin components (all when none is named). Builds "
+                                   "are cached by content hash; --out copies the FMUs into DIR "
+                                   "(both versions have the same file name: use one DIR each).")
     b.add_argument("components", nargs="*", metavar="COMPONENT", help="builtin component names")
     b.add_argument("--out", metavar="DIR", help="copy the FMUs into DIR")
+    b.add_argument("--fmi", type=int, choices=(2, 3), default=2,
+                   help="FMI version of the FMUs (default 2)")
     b.add_argument("-q", "--quiet", action="store_true", help="no timing summary")
     b.set_defaults(func=cmd_build)
 
     v = sub.add_parser("validate", help="validate FMUs",
-                       description="Validate FMUs with fmpy and this package's own checks "
-                                   "(units, model structure, instantiate/step, state "
-                                   "rollback). Exit status 1 if any FMU has a problem.")
+                       description="Validate FMUs (FMI 2.0 or 3.0) with fmpy and this "
+                                   "package's own checks (units, model structure, "
+                                   "instantiate/step, state rollback). Each problem is "
+                                   "printed with the severity it has in `rotorcosim run` "
+                                   "(error: run refuses the FMU or fails on it; warning: run "
+                                   "goes on) and the check that found it ([fmpy.validation] "
+                                   "or [rotorcosim: ...]). Exit status 1 if any FMU has an "
+                                   "error.")
     v.add_argument("fmus", nargs="+", metavar="FMU")
     v.set_defaults(func=cmd_validate)
 
@@ -170,6 +186,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--out", metavar="DIR", default=None, help="output folder")
     r.add_argument("--reference", action="store_true",
                    help="run the monolithic reference model instead of the co-simulation")
+    r.add_argument("--reference-method", choices=["cvodes", "fmu"], default="cvodes",
+                   help="integration of --reference: cvodes (variable-step BDF, default) or fmu "
+                        "(the composed model as one RK4 FMU at the scenario's step)")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     r.add_argument("--step", type=float, default=None, metavar="SECONDS",
                    help="communication step for an SSP system that does not carry one")
