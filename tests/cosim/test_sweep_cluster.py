@@ -280,10 +280,17 @@ def test_sweep_on_a_cluster_sharing_nothing_equals_the_serial_sweep(tmp_path, cl
         assert summary["status"] == r["status"]
         assert f"speed = {r['rotor.speed']!r}" in (d / "scenario.toml").read_text()
         assert (d / "results.csv").stat().st_size > 0 and (d / "results.h5").exists()
-    # nothing is left on the scheduler once the sweep is done
-    assert not client.run_on_scheduler(
-        lambda dask_scheduler: [k for k in dask_scheduler.extensions["variables"].variables
-                                if k.startswith("rotorcosim-file-")])
+    # nothing is left on the scheduler once the sweep is done (a Variable's delete is a
+    # message the scheduler handles after the sweep returns: wait for it, briefly)
+    def left():
+        return client.run_on_scheduler(
+            lambda dask_scheduler: [k for k in dask_scheduler.extensions["variables"].variables
+                                    if k.startswith("rotorcosim-file-")])
+
+    deadline = time.monotonic() + 10.0
+    while left() and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not left()
 
 
 def _slow_copies(root: Path, cache: Path, monkeypatch) -> Path:
