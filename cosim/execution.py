@@ -68,6 +68,8 @@ class ExecutionReport:
     notes: list[str] = field(default_factory=list)
     #: the loop that ran the steps: "compiled" (C) or "python"
     engine: str = "python"
+    #: set-up was done and the time loop started (an interruption before: nothing ran)
+    started: bool = False
 
     @property
     def steps_done(self) -> int:
@@ -169,6 +171,7 @@ class Execution:
                 live = [o for o in self.observers if o not in recorders]
             for obs in self.observers:
                 obs.start(rctx if report.engine == "compiled" and obs in recorders else ctx)
+            report.started = True
             self._loop(event_ticks, report, live)
             if report.engine == "compiled":
                 alg.finish_recording(pending=True)

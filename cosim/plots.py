@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import Any, Mapping
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -130,8 +131,13 @@ def contact_force_figure(time, force, *, x_b=None, y_b=None, title: str = "") ->
 
 
 def spectrum_figure(time, signal, *, speed: float | None = None, unit: str = "N",
-                    max_order: float = 10.0, title: str = "") -> Figure:
-    """Amplitude spectrum; with ``speed`` (rad/s) the axis is in orders of the speed."""
+                    max_order: float = 10.0, title: str = "",
+                    marks: Mapping[float, float | None] | None = None) -> Figure:
+    """Amplitude spectrum; with ``speed`` (rad/s) the axis is in orders of the speed.
+
+    ``marks``: ``{order: amplitude or None}``, orders of the speed drawn as
+    vertical lines, labelled with the amplitude a summary quotes for them.
+    """
     f, a = amplitude_spectrum(time, signal)
     fig = Figure(figsize=(8.0, 3.5), layout="constrained")
     ax = fig.add_subplot(1, 1, 1)
@@ -140,6 +146,11 @@ def spectrum_figure(time, signal, *, speed: float | None = None, unit: str = "N"
         keep = order <= max_order
         ax.plot(order[keep], a[keep], lw=0.8)
         ax.set_xlabel("frequency / rotor speed (order)")
+        for k, (n, amp) in enumerate(sorted((marks or {}).items())):
+            label = f"{n:g}\u03a9" + ("" if amp is None else f": {amp:.4g} {unit} (summary)")
+            ax.axvline(n, color=f"C{k + 1}", lw=0.8, ls="--", label=label)
+        if marks:
+            ax.legend(loc="upper right", fontsize=8)
     else:
         ax.plot(f, a, lw=0.8)
         ax.set_xlabel("frequency (Hz)")
@@ -157,13 +168,16 @@ def save_figure(fig: Figure, path: str | os.PathLike, *, dpi: int = 120) -> Path
     return path
 
 
-def scenario_figures(results: Results, spec, out_dir: str | os.PathLike) -> dict[str, Path]:
+def scenario_figures(results: Results, spec, out_dir: str | os.PathLike, *,
+                     spectrum: Mapping[str, Any] | None = None) -> dict[str, Path]:
     """The figures a scenario's ``[plots]`` table asks for, saved as PNGs.
 
     ``orbit.png`` (needs ``orbit``), ``contact_force.png`` and
-    ``contact_spectrum.png`` (need ``force``); the spectrum uses the last
-    half of the run (the settled part) and the mean of ``angle``'s slope as
-    the rotor speed.
+    ``contact_spectrum.png`` (need ``force``). The spectrum covers the window
+    the summary hook analysed when it returned a ``spectrum`` table
+    (``window_s = [t0, t1]``, ``orders`` to mark, ``amplitudes`` it quotes for
+    them), else the last half of the run (the settled part); the rotor speed
+    is the mean slope of ``angle`` over that window.
     """
     out = Path(out_dir)
     files: dict[str, Path] = {}
@@ -181,10 +195,26 @@ def scenario_figures(results: Results, spec, out_dir: str | os.PathLike) -> dict
     if spec.force is not None:
         fig = contact_force_figure(t, col(spec.force), x_b=col(tb[0]), y_b=col(tb[1]))
         files["contact_force"] = save_figure(fig, out / "contact_force.png")
-        half = len(t) // 2
+        span, marks, title = _spectrum_window(t, spectrum)
         speed = None
-        if angle is not None and len(t) > 2:
-            speed = float(np.polyfit(t[half:], angle[half:], 1)[0])
-        fig = spectrum_figure(t[half:], col(spec.force)[half:], speed=speed)
+        if angle is not None and np.count_nonzero(span) > 2:
+            speed = float(np.polyfit(t[span], angle[span], 1)[0])
+        fig = spectrum_figure(t[span], col(spec.force)[span], speed=speed, marks=marks,
+                              title=title)
         files["contact_spectrum"] = save_figure(fig, out / "contact_spectrum.png")
     return files
+
+
+def _spectrum_window(t: np.ndarray, spectrum: Mapping[str, Any] | None):
+    """``(rows, marks, title)`` of the spectrum: the summary's window, else the last half."""
+    if spectrum and spectrum.get("window_s") is not None:
+        t0, t1 = (float(x) for x in spectrum["window_s"])
+        rows = (t >= t0) & (t <= t1)
+        orders = [float(n) for n in spectrum.get("orders", ())]
+        amps = list(spectrum.get("amplitudes", ())) + [None] * len(orders)
+        title = f"contact force spectrum, {t0:g}-{t1:g} s (the summary's window)"
+        return rows, dict(zip(orders, amps)), title
+    rows = np.zeros(len(t), dtype=bool)
+    rows[len(t) // 2:] = True
+    title = f"contact force spectrum, {t[len(t) // 2]:g}-{t[-1]:g} s" if len(t) else ""
+    return rows, None, title

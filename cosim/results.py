@@ -108,6 +108,32 @@ class Results:
 # atomic files
 
 
+def umask_mode(mode: int = 0o666) -> int:
+    """``mode`` with the process umask applied (what ``open`` would give a new file).
+
+    Temporary files are created 0600 (:func:`tempfile.mkstemp`); result files
+    renamed from them get this mode instead, so that they are as readable as
+    any file the user creates.
+    """
+    try:
+        with open("/proc/self/status", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    return mode & ~int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mode & ~mask
+
+
+def _mkstemp(path: Path) -> tuple[int, str]:
+    """:func:`tempfile.mkstemp` next to ``path``, with the umask's mode (not 0600)."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.chmod(fd, umask_mode())
+    return fd, tmp
+
+
 @contextlib.contextmanager
 def atomic_write(path: str | os.PathLike, mode: str = "w") -> Iterator[Any]:
     """Open a temporary file next to ``path``; rename it to ``path`` on success.
@@ -125,7 +151,7 @@ def atomic_write(path: str | os.PathLike, mode: str = "w") -> Iterator[Any]:
     'done'
     """
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    fd, tmp = _mkstemp(path)
     try:
         if "b" in mode:
             fh = os.fdopen(fd, mode)
@@ -145,7 +171,7 @@ def atomic_write(path: str | os.PathLike, mode: str = "w") -> Iterator[Any]:
 @contextlib.contextmanager
 def _atomic_path(path: Path) -> Iterator[Path]:
     """A temporary path next to ``path`` renamed on success (for libraries that open files)."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    fd, tmp = _mkstemp(path)
     os.close(fd)
     try:
         yield Path(tmp)
@@ -234,8 +260,7 @@ class StreamWriter:
     def open(self, names: tuple[str, ...], units: tuple[str, ...]) -> None:
         """Create the temporary file for signals ``names`` (with ``units``)."""
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=self.path.parent, prefix=f".{self.path.name}.",
-                                   suffix=".tmp")
+        fd, tmp = _mkstemp(self.path)
         os.close(fd)
         self.tmp = Path(tmp)
         self.names, self.units = tuple(names), tuple(units)

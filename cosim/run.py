@@ -1,8 +1,10 @@
 """Running a scenario: :func:`run_scenario` for files, :func:`execute_scenario` in memory.
 
-:func:`run_scenario` loads and validates the scenario, builds/resolves and
-instantiates every FMU, and only then creates the output folder's files
-(results.csv, results.h5, summary.json, plots); long runs stream their rows to
+:func:`run_scenario` loads and validates the scenario, checks and locks the
+output folder, builds/resolves and instantiates every FMU, runs, and writes the
+run's files (results.csv, results.h5, summary.json, plots) into a temporary
+folder that is moved into place whole
+(:class:`~rotorcosim.cosim.runfolder.RunFolder`); long runs stream their rows to
 disk. The loop itself is :class:`~rotorcosim.cosim.execution.Execution`.
 """
 
@@ -22,6 +24,7 @@ from .master.base import ENGINES, Engine, MasterAlgorithm
 from .master.events import EventSchedule
 from .master.factory import algorithm_from_spec
 from .observers import Observer, StreamingObserver, TimeSeriesObserver
+from .runfolder import RunFolder, RunFolderError, blocked_signals
 from .results import (
     CsvStream,
     Hdf5Stream,
@@ -37,7 +40,7 @@ from .slaves import Slave
 from .system import System
 
 __all__ = ["Execution", "ExecutionReport", "RunResult", "simulate", "run_scenario",
-           "execute_scenario", "with_engine"]
+           "execute_scenario", "with_engine", "RunInterrupted", "RunFolderError"]
 
 log = logging.getLogger("rotorcosim.cosim")
 
@@ -200,8 +203,8 @@ def run_scenario(scenario: str | Path | Scenario, *, out_dir: str | Path,
                  reference: bool = False, quiet: bool | None = None,
                  plots: bool = True,
                  fmu_resolver: Callable[..., Path | Slave] | None = None,
-                 engine: Engine | None = None) -> RunResult:
-    """Run a scenario file (or builtin scenario name) and write its result files.
+                 engine: Engine | None = None, force: bool = False) -> RunResult:
+    """Run a scenario file (or builtin scenario name) and write its run folder.
 
     Parameters
     ----------
@@ -209,8 +212,13 @@ def run_scenario(scenario: str | Path | Scenario, *, out_dir: str | Path,
         A ``.toml`` path, a builtin scenario name (``rotorcosim/studies/scenarios/NAME.toml``)
         or a parsed :class:`~rotorcosim.cosim.scenario.Scenario`.
     out_dir:
-        Output folder (created if needed). Gets ``results.csv``, ``results.h5``,
-        ``summary.json`` (written last) and, with a ``[plots]`` table, PNGs.
+        The run folder. It gets ``results.csv``, ``results.h5``, ``summary.json``
+        (with the ``manifest`` of the run's files) and, with a ``[plots]`` table,
+        PNGs, all written into a temporary folder beside it that is moved into
+        place at the end (:class:`~rotorcosim.cosim.runfolder.RunFolder`): an
+        earlier run there is replaced whole; a folder holding anything else is
+        refused unless ``force``; a second run into the same folder while this
+        one runs is refused.
     reference:
         Run the monolithic reference model (the same components composed and
         integrated as one model) instead of the FMU co-simulation.
@@ -218,13 +226,6 @@ def run_scenario(scenario: str | Path | Scenario, *, out_dir: str | Path,
         ``True``: no progress bar; ``False``: always; ``None``: only on a TTY.
     plots:
         Write the figures the scenario's ``[plots]`` table asks for.
-
-    With ``[outputs] stream = true`` the rows are appended in chunks to
-    temporary files in ``out_dir`` during the run and renamed to
-    ``results.csv``/``results.h5`` at the end (also for a partial run), so
-    memory does not grow with simulated time; summary statistics are
-    accumulated on the fly. A ``[summary]`` hook or ``[plots]`` reads the rows
-    back from ``results.h5`` after the run.
     fmu_resolver:
         How ``builtin:NAME`` components are made (default: build the FMU from
         ``rotorcosim.models.registry``); see
@@ -232,6 +233,13 @@ def run_scenario(scenario: str | Path | Scenario, *, out_dir: str | Path,
     engine:
         Override the scenario's ``[experiment] engine`` (``"compiled"`` or
         ``"python"``; ``None``: as the scenario says).
+    force:
+        Replace an output folder whose content is not a run's.
+
+    With ``[outputs] stream = true`` the rows are appended in chunks to the
+    files during the run, so memory does not grow with simulated time;
+    summary statistics are accumulated on the fly. A ``[summary]`` hook or
+    ``[plots]`` reads the rows back from ``results.h5`` after the run.
 
     Returns
     -------
@@ -243,6 +251,12 @@ def run_scenario(scenario: str | Path | Scenario, *, out_dir: str | Path,
     ------
     ScenarioError
         For a bad scenario or FMU; no result file is written.
+    RunFolderError
+        If ``out_dir`` cannot take the run (checked before anything runs).
+    RunInterrupted
+        On Ctrl-C (or a signal turned into ``KeyboardInterrupt``): during set-up
+        nothing is written; during the loop the partial results are written,
+        marked partial (``written`` says which).
 
     Example
     -------
@@ -255,17 +269,60 @@ def run_scenario(scenario: str | Path | Scenario, *, out_dir: str | Path,
     scn = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     scn = with_engine(scn, engine)
     hook = _summary_hook(scn)
-    out = Path(out_dir)
-    files = {"csv": out / "results.csv", "hdf5": out / "results.h5"}
-    streamed = None
+    target = Path(out_dir)
+    with RunFolder(target, force=force) as rf:
+        try:
+            results, streamed = _simulate(scn, rf, reference=reference, quiet=quiet,
+                                          fmu_resolver=fmu_resolver)
+        except KeyboardInterrupt:
+            raise RunInterrupted(target, written=False) from None
+        report = getattr(results, "report", None)
+        if report is not None and report.interrupted and not report.started:
+            raise RunInterrupted(target, written=False)
+        try:
+            out = _write_run(scn, rf, results, streamed, hook, reference=reference,
+                             plots=plots)
+        except KeyboardInterrupt:
+            raise RunInterrupted(target, written=False) from None
+    result = RunResult(scn, out["results"], target,
+                       {k: target / p.name for k, p in out["files"].items()},
+                       out["summary"], out["figures"])
+    if out["interrupted"]:
+        raise RunInterrupted(target, written=True, result=result)
+    return result
+
+
+class RunInterrupted(KeyboardInterrupt):
+    """A run stopped by Ctrl-C or a termination signal.
+
+    ``written``: whether the run folder was written (the partial results,
+    marked partial in ``summary.json``); if not, ``out_dir`` is as it was.
+    ``result``: the :class:`RunResult` of the written partial run, else ``None``.
+    """
+
+    def __init__(self, out_dir: Path, *, written: bool, result: "RunResult | None" = None):
+        super().__init__(f"interrupted; {'partial results written to ' if written else ''}"
+                         f"{out_dir if written else 'nothing written'}")
+        self.out_dir = out_dir
+        self.written = written
+        self.result = result
+
+
+def _simulate(scn: Scenario, rf: RunFolder, *, reference: bool, quiet: bool | None,
+              fmu_resolver) -> tuple[Results, StreamingObserver | None]:
     if reference:
-        results = _reference_results(scn, quiet=quiet)
-    elif scn.outputs.stream:
-        results, streamed = _execute_streamed(scn, files, quiet=quiet,
-                                              fmu_resolver=fmu_resolver)
-    else:
-        results = execute_scenario(scn, quiet=quiet, fmu_resolver=fmu_resolver)
-    out.mkdir(parents=True, exist_ok=True)
+        return _reference_results(scn, quiet=quiet), None
+    if scn.outputs.stream:
+        files = {"csv": rf.path / "results.csv", "hdf5": rf.path / "results.h5"}
+        return _execute_streamed(scn, files, quiet=quiet, fmu_resolver=fmu_resolver)
+    return execute_scenario(scn, quiet=quiet, fmu_resolver=fmu_resolver), None
+
+
+def _write_run(scn: Scenario, rf: RunFolder, results: Results, streamed, hook, *,
+               reference: bool, plots: bool) -> dict[str, Any]:
+    """Write the result files, the summary hook's figures and plots, then commit ``rf``."""
+    out = rf.path
+    files = {"csv": out / "results.csv", "hdf5": out / "results.h5"}
     if streamed is None:
         write_csv(results, files["csv"])
         write_hdf5(results, files["hdf5"])
@@ -273,6 +330,8 @@ def run_scenario(scenario: str | Path | Scenario, *, out_dir: str | Path,
         signals = signal_statistics(results)
     else:
         reached, signals = streamed.last_time, streamed.stats.result()
+    report = getattr(results, "report", None)
+    interrupted = report is not None and report.interrupted
     summary: dict[str, Any] = {
         "scenario": scn.name, "origin": scn.origin,
         "status": "partial" if results.partial else "complete",
@@ -283,33 +342,57 @@ def run_scenario(scenario: str | Path | Scenario, *, out_dir: str | Path,
                     if k not in ("scenario_text", "fmus", "connections")})
     summary["fmus"] = results.metadata.get("fmus", {})
     summary["signals"] = signals
-    if streamed is not None and (hook is not None or (plots and scn.plots is not None)):
-        # post-processing needs the rows: read them back from the streamed file
-        results = _loaded(files["hdf5"], results)
+    if interrupted:
+        summary["error"] = _interrupt_text()
     figures: dict[str, Any] = {}
-    if hook is not None:
-        # the scenario's own figures stand at the top level of summary.json
-        options = dict(scn.summary.options)
-        if "out_dir" in inspect.signature(hook).parameters:
-            options.setdefault("out_dir", str(out))  # a hook that writes its own figures
-        try:
-            figures = dict(hook(results, **options))
-            summary.update(figures)
-        except Exception as exc:
-            summary["summary_error"] = f"{type(exc).__name__}: {exc}"
-    if plots and scn.plots is not None and len(results) > 1:
-        from . import plots as _plots
+    try:
+        if streamed is not None and (hook is not None or (plots and scn.plots is not None)):
+            # post-processing needs the rows: read them back from the streamed file
+            results = _loaded(files["hdf5"], results)
+        if hook is not None:
+            figures = _run_hook(scn, hook, results, out, summary)
+        if plots and scn.plots is not None and len(results) > 1:
+            from . import plots as _plots
 
-        try:
-            files.update(_plots.scenario_figures(results, scn.plots, out))
-        except Exception as exc:  # a figure must not lose the results
-            summary["plot_error"] = f"{type(exc).__name__}: {exc}"
+            try:
+                files.update(_plots.scenario_figures(results, scn.plots, out,
+                                                     spectrum=figures.get("spectrum")))
+            except Exception as exc:  # a figure must not lose the results
+                summary["plot_error"] = f"{type(exc).__name__}: {exc}"
+    except KeyboardInterrupt:  # the results are written: keep them, say what is missing
+        interrupted = True
+        summary["status"] = "partial"
+        summary["error"] = (f"{summary['error']}; " if summary["error"] else "") + \
+            f"{_interrupt_text()} while the summary and figures were written"
     files["summary"] = out / "summary.json"
-    write_summary(summary, files["summary"])
-    report = getattr(results, "report", None)
-    if report is not None and report.interrupted:
-        raise KeyboardInterrupt  # the partial files are written; let the caller stop
-    return RunResult(scn, results, out, files, summary, figures)
+    with blocked_signals():
+        summary = rf.commit(summary)
+    return {"results": results, "files": files, "summary": summary, "figures": figures,
+            "interrupted": interrupted}
+
+
+def _interrupt_text() -> str:
+    import signal
+
+    from . import runfolder
+
+    signum = runfolder.last_signal
+    return f"interrupted by {signal.Signals(signum).name}" if signum else "interrupted"
+
+
+def _run_hook(scn: Scenario, hook, results: Results, out: Path,
+              summary: dict[str, Any]) -> dict[str, Any]:
+    """The scenario's own figures, merged at the top level of ``summary``."""
+    options = dict(scn.summary.options)
+    if "out_dir" in inspect.signature(hook).parameters:
+        options.setdefault("out_dir", str(out))  # a hook that writes its own figures
+    try:
+        figures = dict(hook(results, **options))
+    except Exception as exc:
+        summary["summary_error"] = f"{type(exc).__name__}: {exc}"
+        return {}
+    summary.update(figures)
+    return figures
 
 
 def _execute_streamed(scn: Scenario, files: Mapping[str, Path], *, quiet: bool | None,

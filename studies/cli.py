@@ -144,16 +144,25 @@ def build_parser() -> argparse.ArgumentParser:
     i.set_defaults(func=cmd_info)
 
     r = sub.add_parser("run", help="run a co-simulation scenario (the main job)",
-                       description="Run a scenario: a TOML file or a builtin scenario name "
-                                   "(default: fig9). Writes results.csv, results.h5, "
-                                   "summary.json and plots into --out.")
+                       description="Run a scenario: a TOML file, an SSP system or a builtin "
+                                   "scenario name (default: fig9). Writes results.csv, "
+                                   "results.h5, summary.json (with the manifest of the run's "
+                                   "files) and plots into the run folder --out, replacing an "
+                                   "earlier run whole. Exit status 0 complete, 1 partial, 2 "
+                                   "bad input, 130/143 interrupted (SIGINT/SIGTERM).")
     r.add_argument("scenario", nargs="?", default=None, metavar="SCENARIO")
-    r.add_argument("--out", metavar="DIR", default=None, help="output folder")
+    r.add_argument("--out", metavar="DIR", default=None,
+                   help="run folder (default runs/<scenario>, runs/<scenario>-reference "
+                        "with --reference, runs/<file>-ssp for an SSP file); an earlier "
+                        "run there is replaced whole")
+    r.add_argument("--force", action="store_true",
+                   help="replace --out even if it holds files that are not a run's")
     r.add_argument("--reference", action="store_true",
                    help="run the monolithic reference model instead of the co-simulation")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     r.add_argument("--step", type=float, default=None, metavar="SECONDS",
-                   help="communication step for an SSP system that does not carry one")
+                   help="communication step (replaces the scenario's; required for an SSP "
+                        "system that does not carry one)")
     r.add_argument("--engine", choices=["compiled", "python"], default=None,
                    help="inner loop of the fixed-step masters: compiled C (default where "
                         "possible) or the Python reference loop")
@@ -187,6 +196,14 @@ def main(argv: list[str] | None = None) -> int:
         return args.func(args)
     except KeyboardInterrupt:
         return _err("interrupted")
+    except BrokenPipeError:
+        # the reader went away (``rotorcosim info X.fmu | head``): stop quietly, and keep
+        # Python from complaining about the unflushed stdout at exit
+        import os
+
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 128 + 13  # as if killed by SIGPIPE, like other command-line tools
 
 
 if __name__ == "__main__":  # pragma: no cover

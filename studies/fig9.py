@@ -85,6 +85,9 @@ def summarize(results, *, rotor: str = "rotor", tdb: str = "tdb",
         "contact_fraction_final": contact_fraction(t, in_contact, final),
     }
     out["active"] = active
+    # what contact_spectrum.png shows: the window of the harmonic figure above, its line marked
+    out["spectrum"] = {"window_s": list(span), "orders": [harmonic],
+                       "amplitudes": [out["passive"]["contact_force_4x_amplitude_N"]]}
     out["algorithm"] = meta.get("algorithm", scn.experiment.algorithm)
     out["step_s"] = scn.experiment.step
     out["steps"] = int(meta.get("steps_done", meta.get("steps", 0)))
