@@ -10,6 +10,7 @@ disk. The loop itself is :class:`~rotorcosim.cosim.execution.Execution`.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import importlib
 import inspect
@@ -350,7 +351,7 @@ def _write_run(scn: Scenario, rf: RunFolder, results: Results, streamed, hook, *
             # post-processing needs the rows: read them back from the streamed file
             results = _loaded(files["hdf5"], results)
         if hook is not None:
-            figures = _run_hook(scn, hook, results, out, summary)
+            figures = _run_hook(scn, hook, results, out, summary, final=rf.target)
         if plots and scn.plots is not None and len(results) > 1:
             from . import plots as _plots
 
@@ -380,14 +381,37 @@ def _interrupt_text() -> str:
     return f"interrupted by {signal.Signals(signum).name}" if signum else "interrupted"
 
 
+def _relocated(value: Any, tmp: Path, final: Path) -> Any:
+    """``value`` with paths into the temporary folder ``tmp`` pointing into ``final``."""
+    if isinstance(value, Mapping):
+        return {k: _relocated(v, tmp, final) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return type(value)(_relocated(v, tmp, final) for v in value)
+    if isinstance(value, (str, Path)):
+        p = Path(value)
+        if p == tmp or tmp in p.parents:
+            rel = final / p.relative_to(tmp)
+            return str(rel) if isinstance(value, str) else rel
+    return value
+
+
 def _run_hook(scn: Scenario, hook, results: Results, out: Path,
-              summary: dict[str, Any]) -> dict[str, Any]:
-    """The scenario's own figures, merged at the top level of ``summary``."""
+              summary: dict[str, Any], *, final: Path) -> dict[str, Any]:
+    """The scenario's own figures, merged at the top level of ``summary``.
+
+    A hook that writes files gets the temporary run folder as ``out_dir``; the
+    paths it returns are made to point into the final run folder ``final``.
+    """
     options = dict(scn.summary.options)
+    if scn.model_text is not None:
+        # the FMUs came from an SSP package: the hook analyses the builtin components
+        # they were exported from
+        results = copy.copy(results)
+        results.metadata = {**results.metadata, "scenario_text": scn.model_text}
     if "out_dir" in inspect.signature(hook).parameters:
         options.setdefault("out_dir", str(out))  # a hook that writes its own figures
     try:
-        figures = dict(hook(results, **options))
+        figures = _relocated(dict(hook(results, **options)), out, final)
     except Exception as exc:
         summary["summary_error"] = f"{type(exc).__name__}: {exc}"
         return {}

@@ -212,6 +212,11 @@ class Scenario:
     plots: PlotSpec | None = None
     description: str = ""
     base_dir: Path | None = None
+    #: for a scenario imported from an SSP package with the package's FMUs: the
+    #: equivalent scenario TOML naming the ``builtin:`` components those FMUs were
+    #: exported from (summary hooks that analyse the component models read it);
+    #: ``None`` otherwise
+    model_text: str | None = None
 
     def error(self, key: str, message: str) -> ScenarioError:
         """A :class:`ScenarioError` for ``key`` of this scenario's file."""

@@ -15,6 +15,7 @@ PosixPath('jeffcott.ssp')
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import os
 import shutil
@@ -28,7 +29,7 @@ from urllib.parse import quote
 from lxml import etree
 
 from ..loading import load_scenario
-from ..scenario import Scenario, split_name
+from ..scenario import ExperimentSpec, OutputSpec, Scenario, split_name
 from ..slaves import ModelInfo, file_sha256
 from .common import (
     _NSMAP,
@@ -195,6 +196,36 @@ def _binding_values(scn: Scenario) -> dict[str, dict[str, float]]:
     return out
 
 
+#: ``[experiment]`` keys with their own SSP element or annotation attribute
+_EXPERIMENT_ATTRIBUTES = ("stop_time", "step", "start_time", "algorithm", "order")
+_OUTPUT_DEFAULTS = OutputSpec()
+
+
+def _master_options(ex: ExperimentSpec) -> dict[str, Any]:
+    """The ``[experiment]`` options that differ from their defaults, as TOML values.
+
+    Every field of :class:`~rotorcosim.cosim.scenario.ExperimentSpec` but the
+    time span, step, algorithm and order (extrapolation, coupling, iteration
+    and adaptive-step settings, parallel stepping, engine, ...): a value at its
+    default is left out, so that the imported scenario states exactly what
+    the exported one did.
+    """
+    out: dict[str, Any] = {}
+    for f in dataclasses.fields(ex):
+        if f.name in _EXPERIMENT_ATTRIBUTES:
+            continue
+        value = getattr(ex, f.name)
+        default = (f.default_factory() if f.default_factory is not dataclasses.MISSING
+                   else f.default)
+        if value == default and type(value) is type(default):
+            continue
+        if value is None:  # pragma: no cover - no option defaults to a value but accepts None
+            continue
+        out[f.name] = (list(value) if isinstance(value, tuple)
+                       else dict(value) if isinstance(value, Mapping) else value)
+    return out
+
+
 def _scenario_annotation(scn: Scenario):
     E = functools.partial(_q, NS_SCENARIO)
     where = scn.origin
@@ -203,6 +234,8 @@ def _scenario_annotation(scn: Scenario):
     xe = etree.SubElement(top, E("Experiment"), step=_fmt(ex.step), algorithm=ex.algorithm)
     if ex.order is not None:
         xe.set("order", " ".join(ex.order))
+    for key, value in _master_options(ex).items():
+        _put_value(xe, value, f"{where}: experiment.{key}", key)
     for name, spec in scn.components.items():
         ce = etree.SubElement(top, E("Component"), name=name, stepRatio=str(spec.step_ratio))
         if spec.builtin is not None:
@@ -223,6 +256,10 @@ def _scenario_annotation(scn: Scenario):
     oe = etree.SubElement(top, E("Outputs"))
     if out.interval is not None:
         oe.set("interval", _fmt(out.interval))
+    if out.stream:
+        oe.set("stream", "true")
+    if out.chunk != _OUTPUT_DEFAULTS.chunk:
+        oe.set("chunk", str(out.chunk))
     if out.variables is None:
         oe.set("variables", "all")
     else:

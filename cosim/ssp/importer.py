@@ -15,6 +15,8 @@ Example
 
 from __future__ import annotations
 
+import dataclasses
+
 import difflib
 import functools
 import math
@@ -474,6 +476,7 @@ class _Importer:
             out["algorithm"] = ex.get("algorithm", "gauss-seidel")
             if ex.get("order") is not None:
                 out["order"] = ex.get("order").split()
+            out["options"] = _get_table(ex, err)  # the master options (extrapolation, ...)
         for c in top.findall(E("Component")):
             entry: dict[str, Any] = {}
             if c.get("stepRatio") is not None:
@@ -504,6 +507,14 @@ class _Importer:
                 outputs["variables"] = [v.get("name") for v in oe.findall(E("Variable"))]
             if oe.get("interval") is not None:
                 outputs["interval"] = self.number(oe.get("interval"), label, "Outputs interval")
+            if oe.get("stream") is not None:
+                outputs["stream"] = _bool_attr(oe.get("stream"))
+            if oe.get("chunk") is not None:
+                try:
+                    outputs["chunk"] = int(oe.get("chunk"))
+                except ValueError:
+                    raise err(f"Outputs chunk: expected an integer, found "
+                              f"{oe.get('chunk')!r}") from None
             out["outputs"] = outputs
         se = top.find(E("Summary"))
         if se is not None:
@@ -548,6 +559,9 @@ class _Importer:
             experiment["algorithm"] = alg
         if ann and "order" in ann and algorithm in (None, "gauss-seidel"):
             experiment["order"] = ann["order"]
+        if ann and (algorithm is None or algorithm == ann.get("algorithm")):
+            # options of the annotated algorithm (another algorithm given: its defaults)
+            experiment.update(ann.get("options", {}))
         return experiment
 
     # -- the whole file ------------------------------------------------------
@@ -630,7 +644,25 @@ class _Importer:
         for key in ("outputs", "summary", "plots"):
             if ann and key in ann:
                 data[key] = ann[key]
-        return self.scenario(data)
+        scn = self.scenario(data)
+        if builtins == "archive" and any(a.get("builtin") for a in ann_comps.values()):
+            scn = dataclasses.replace(scn, model_text=self.model_text(data, ann_comps))
+        return scn
+
+    def model_text(self, data: dict, ann_comps: Mapping[str, Mapping[str, Any]]) -> str:
+        """The scenario TOML with the ``builtin:`` components the FMUs were exported from."""
+        import tomli_w
+
+        comps = {}
+        for name, entry in data["components"].items():
+            a = ann_comps.get(name, {})
+            entry = dict(entry)
+            if a.get("builtin"):
+                entry["fmu"] = f"builtin:{a['builtin']}"
+                if a.get("build"):
+                    entry["build"] = a["build"]
+            comps[name] = entry
+        return tomli_w.dumps({**data, "components": comps})
 
     def scenario(self, data: dict) -> Scenario:
         import tomli_w
