@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import logging
 import math
+import re
 import time as _time
 from dataclasses import dataclass, field
 from typing import Any, Mapping, Sequence
@@ -182,6 +183,10 @@ class Execution:
             k_fail = getattr(exc, "tick", None)
             report.error = str(exc)
             report.error_component = exc.component
+            traced = trace_non_finite(self.system, self.slaves, exc)
+            if traced is not None:
+                report.error = f"{traced[1]}; {exc}"
+                report.error_component = traced[0]
             report.error_time = exc.time
             report.last_tick = k_fail if k_fail is not None else report.last_tick
         except KeyboardInterrupt:
@@ -350,6 +355,60 @@ class _Replay:
             for observe, every in plan:
                 if k % every == 0:
                     observe(k)
+
+
+_SET_NON_FINITE = re.compile(r"fmi2SetReal(?:InputDerivatives)?: (\S+): expected a finite "
+                             r"value, found (\S+)")
+
+
+def trace_non_finite(system: System, slaves: Mapping[str, Slave],
+                     exc: SlaveError) -> tuple[str, str] | None:
+    """``(component, text)``: where the non-finite value an input refused came from.
+
+    An FMU refuses a non-finite input (``fmi2SetReal: fx_tdb: expected a finite
+    value``); the value was made upstream. Follow the connection into that
+    input back to its source and read the source component's variables there
+    and then: the first non-finite value is the source output if the source
+    component made it from finite inputs (named, with its largest input), or
+    the connection itself if it turned a finite value into a non-finite one.
+    ``None`` if ``exc`` is not such a refusal or the source cannot be read.
+    """
+    m = _SET_NON_FINITE.search(exc.message or "")
+    if m is None:
+        return None
+    target, found = f"{exc.component}.{m.group(1)}", m.group(2)
+    conn = next((c for c in system.connections if c.target == target), None)
+    at = f" at t = {exc.time:.9g} s" if exc.time is not None else ""
+    if conn is None:
+        return exc.component, (f"the first non-finite value{at} is {target} = {found}, set "
+                               "by an event or initial value (no connection feeds it)")
+    src, var = conn.source.split(".", 1)
+    slave = slaves.get(src)
+    try:
+        value = slave.get_real([slave.vr(var)])[0]
+        names = [n for n, v in slave.info.variables.items()
+                 if v.type in ("Real", "Float64") and v.causality in ("input", "output")]
+        values = dict(zip(names, slave.get_real([slave.vr(n) for n in names])))
+    except Exception:  # the source is in an error state itself: nothing more to learn
+        return None
+    if math.isfinite(value):
+        return src, (f"the first non-finite value{at} is {target} = {found}: {conn.label} "
+                     f"(factor {conn.factor:g}, offset {conn.offset:g}) turned {conn.source} = "
+                     f"{value:g} into it")
+    causality = {n: slave.info.variables[n].causality for n in names}
+    bad_out = [n for n in names if causality[n] == "output" and not math.isfinite(values[n])]
+    inputs = {n: values[n] for n in names if causality[n] == "input"}
+    also = [n for n in bad_out if n != var]
+    text = (f"the first non-finite value{at} is {conn.source} = {value:g}"
+            + (f" (also {', '.join(also)})" if also else "")
+            + f", produced by component {src}")
+    bad_in = [n for n, v in inputs.items() if not math.isfinite(v)]
+    if bad_in:
+        text += f" whose inputs are non-finite too ({', '.join(bad_in)})"
+    elif inputs:
+        big = max(inputs, key=lambda n: abs(inputs[n]))
+        text += f" from finite inputs (largest: {big} = {inputs[big]:g})"
+    return src, text + f"; it reached {target}"
 
 
 def parameter_values(info, overrides: Mapping[str, float]) -> dict[str, float]:

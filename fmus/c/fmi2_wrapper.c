@@ -699,6 +699,28 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
     return fail(inst, "fmi2GetRealOutputDerivatives: not provided (maxOutputDerivativeOrder=0)");
 }
 
+/* A state became non-finite: name the first such state variable (model order) and the
+   parameter or input of largest magnitude, the usual cause when it is extreme. */
+static fmi2Status fail_non_finite(Instance *inst, double t0, double t1) {
+    int j = 0, k, big = -1;
+    double vbig = -1.0, v;
+    while (j < N_X - 1 && isfinite(inst->d.x[j])) j++;
+    for (k = 0; k < N_P + N_U; k++) {
+        v = k < N_P ? inst->d.p[k] : inst->d.u[k - N_P];
+        if (fabs(v) > vbig) { vbig = fabs(v); big = k; }
+    }
+    if (big < 0)
+        return fail(inst, "fmi2DoStep: the state became non-finite in [%g, %g]: first non-finite "
+                    "state %s = %g; the step is too large for this model", t0, t1,
+                    vr_name((fmi2ValueReference)(VR_X + j)), inst->d.x[j]);
+    v = big < N_P ? inst->d.p[big] : inst->d.u[big - N_P];
+    return fail(inst, "fmi2DoStep: the state became non-finite in [%g, %g]: first non-finite "
+                "state %s = %g; largest parameter or input: %s = %g (an extreme value there "
+                "overflows the model; with sensible values the step is too large)", t0, t1,
+                vr_name((fmi2ValueReference)(VR_X + j)), inst->d.x[j],
+                vr_name((fmi2ValueReference)big), v);
+}
+
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
     double t0, t1, t, hmax;
@@ -735,7 +757,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     s = integrate(inst, t, t1, t0, hmax);
 #endif
     if (s == fmi2OK && !all_finite(inst->d.x, N_X))
-        s = fail(inst, "fmi2DoStep: the state became non-finite in [%g, %g]; the step is too large for this model", t0, t1);
+        s = fail_non_finite(inst, t0, t1);
     if (s != fmi2OK) {
         inst->d.mode = MODE_ERROR;
         return fmi2Error;
