@@ -34,6 +34,7 @@ from typing import Any, Mapping
 import numpy as np
 from matplotlib.figure import Figure
 
+from .contact_metrics import window
 from .results import Results, amplitude_spectrum, atomic_write
 
 __all__ = ["orbit_figure", "contact_force_figure", "spectrum_figure", "save_figure",
@@ -209,7 +210,7 @@ def _spectrum_window(t: np.ndarray, spectrum: Mapping[str, Any] | None):
     """``(rows, marks, title)`` of the spectrum: the summary's window, else the last half."""
     if spectrum and spectrum.get("window_s") is not None:
         t0, t1 = (float(x) for x in spectrum["window_s"])
-        rows = (t >= t0) & (t <= t1)
+        rows = window(t, (t0, t1))  # the samples the summary's figures used
         orders = [float(n) for n in spectrum.get("orders", ())]
         amps = list(spectrum.get("amplitudes", ())) + [None] * len(orders)
         title = f"contact force spectrum, {t0:g}-{t1:g} s (the summary's window)"

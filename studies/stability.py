@@ -419,6 +419,10 @@ def main_stability(args) -> int:
     files["json"] = out / "stability.json"
     write_summary(report, files["json"])
     if not getattr(args, "quiet", False):
+        print("speed: rotor speed (rad/s); N: clockwise encirclements of the point 1 by "
+              "psi_T0/psi_u0 (Nyquist, eq 43; stable if N = 0); eq44 max: largest value over "
+              "frequency of the singular-value bound of eq 44 (< 1 is sufficient for "
+              "stability); growth, spiral: real and imaginary parts of the dominant pole")
         print(f"{'speed':>9} {'N':>3} {'stable':>7} {'eq44 max':>10} {'growth 1/s':>12} "
               f"{'spiral rad/s':>13}")
         for r in records:

@@ -128,3 +128,15 @@ def test_cli_wiring():
         add_stability_parser(sub)
     args = parser.parse_args(["stability", "--speeds", "850:850:1", "-q", "--no-plots"])
     assert args.func is main_stability and args.scenario == "thermal_spiral"
+
+
+def test_every_printed_column_is_explained(tmp_path, capsys):
+    assert _run(["thermal_spiral", "--speeds", "800:900:2", "--out", str(tmp_path / "s"),
+                 "--no-plots"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    legend, header = lines[0], lines[1]
+    assert header.split() == ["speed", "N", "stable", "eq44", "max", "growth", "1/s",
+                              "spiral", "rad/s"]
+    for column in ("speed:", "N:", "eq44 max:", "growth", "spiral"):
+        assert column in legend, column
+    assert "encirclements of the point 1" in legend and "eq 44" in legend
