@@ -101,12 +101,17 @@ def cmd_export_ssp(args) -> int:
     from ..cosim.scenario import ScenarioError
     from ..cosim.ssp import export_ssd, export_ssp
 
+    out = Path(args.out)
+    if out.is_dir():
+        return _err(f"{out}: is a folder; expected the path of an .ssp or .ssd file")
     try:
         scn = load_scenario(args.scenario)
         export = export_ssd if str(args.out).lower().endswith(".ssd") else export_ssp
         print(export(scn, args.out))
     except ScenarioError as exc:
         return _err(str(exc))
+    except OSError as exc:
+        return _err(f"{out}: cannot write ({exc.strerror or exc})")
     return 0
 
 

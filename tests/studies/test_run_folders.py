@@ -304,3 +304,35 @@ def test_run_folder_lock_is_exclusive(tmp_path):
             RunFolder(target).__enter__()
     with RunFolder(target):  # released
         pass
+
+
+def test_figures_of_an_earlier_run_do_not_stay(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["run", str(short_fig9(tmp_path)), "--out", str(out), "-q"]) == 0
+    assert {"contact_force.png", "contact_spectrum.png"} <= files(out)
+    assert main(["run", "jeffcott", "--out", str(out), "-q"]) == 0
+    assert files(out) == {"results.csv", "results.h5", "summary.json", "orbit.png"}
+
+
+def test_a_killed_run_leaves_the_earlier_run_whole(tmp_path):
+    out = tmp_path / "out"
+    assert main(["run", "jeffcott", "--out", str(out), "-q"]) == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    proc = start(tmp_path, ["run", str(long_jeffcott(tmp_path)), "--out", str(out), "-q"],
+                 pause="loop")
+    wait_for(tmp_path / "marker", proc)
+    time.sleep(0.5)
+    proc.kill()
+    proc.communicate(timeout=60)
+    # the earlier run is still there, whole and consistent; the killed one left only
+    # its temporary folder (and lock file), which the next run into the folder removes
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before and is_run_folder(out)
+    assert main(["run", "jeffcott", "--out", str(out), "-q"]) == 0
+    assert not no_leftovers(tmp_path)
+
+
+def test_export_ssp_to_a_folder_is_one_line(tmp_path, capsys):
+    assert main(["export-ssp", "jeffcott", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == f"rotorcosim: error: {tmp_path}: is a folder; expected the path of an .ssp " \
+                  "or .ssd file"
