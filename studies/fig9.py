@@ -10,7 +10,10 @@ those the paper quotes:
   ``passive.contact_fraction`` over the ``mean_window`` (default 0.10–0.15 s);
 - ``active``: the actuation event (start, whirl amplitude and phase),
   ``last_contact_s``, ``contact_fraction_final`` over the last
-  ``final_window`` seconds, and ``recovered`` = no contact in that window.
+  ``final_window`` seconds, and ``recovered`` = no contact in that window;
+- ``spectrum``: the window and harmonic of the 4Ω figure, so that
+  ``contact_spectrum.png`` shows the spectrum over that window with the 4Ω line
+  marked and labelled with the quoted amplitude.
 
 The rotor mass, eccentricity and speed (for ``unbalance_force_N``) and the
 actuation are read from the scenario text stored in the results, so the
