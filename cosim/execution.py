@@ -185,7 +185,7 @@ class Execution:
             report.error_component = exc.component
             traced = trace_non_finite(self.system, self.slaves, exc)
             if traced is not None:
-                report.error = f"{traced[1]}; {exc}"
+                report.error = f"{exc}; traced: {traced[1]}"
                 report.error_component = traced[0]
             report.error_time = exc.time
             report.last_tick = k_fail if k_fail is not None else report.last_tick
