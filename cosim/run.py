@@ -283,8 +283,8 @@ def run_scenario(scenario: str | Path | Scenario, *, out_dir: str | Path,
         try:
             out = _write_run(scn, rf, results, streamed, hook, reference=reference,
                              plots=plots)
-        except KeyboardInterrupt:
-            raise RunInterrupted(target, written=False) from None
+        except KeyboardInterrupt:  # while writing (nothing moved into place) or right after
+            raise RunInterrupted(target, written=rf.committed) from None
     result = RunResult(scn, out["results"], target,
                        {k: target / p.name for k, p in out["files"].items()},
                        out["summary"], out["figures"])

@@ -281,9 +281,10 @@ last_signal: int | None = None
 def interrupt_signals():
     """Turn SIGTERM (and SIGINT) into ``KeyboardInterrupt`` while the block runs.
 
-    The signal number is kept in :data:`last_signal`, so that the caller can
-    exit with ``128 + signal`` (130 for SIGINT, 143 for SIGTERM). Only the main
-    thread can install handlers; elsewhere this does nothing.
+    The number of the first signal is kept in :data:`last_signal`, so that the
+    caller can exit with ``128 + signal`` (130 for SIGINT, 143 for SIGTERM); a
+    second signal interrupts again (e.g. the writing of partial results). Only
+    the main thread can install handlers; elsewhere this does nothing.
     """
     import signal
     import threading
@@ -297,9 +298,8 @@ def interrupt_signals():
     def handler(signum, frame):
         global last_signal
         if last_signal is None:
-            last_signal = signum
-            raise KeyboardInterrupt
-        # a second signal while the first is being handled: already stopping
+            last_signal = signum  # the first one says how the run ended
+        raise KeyboardInterrupt  # a second one stops the writing of partial results too
 
     old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
     try:

@@ -90,6 +90,9 @@ def main_run(args) -> int:
             return _interrupted(exc)
         except KeyboardInterrupt:
             return _interrupted(None)
+        except OSError as exc:  # the disk filled up, a folder vanished, ...
+            print(f"error: cannot write the run: {exc}", file=sys.stderr)
+            return 2
     status = "partial" if result.partial else "complete"
     print(f"{scn.name}: {status}; results in {result.out_dir}")
     for kind, path in result.files.items():
