@@ -188,7 +188,16 @@ def execute_scenario(scenario: Scenario, *, quiet: bool | None = None,
 
 
 def _reference_results(scenario: Scenario, *, quiet: bool | None) -> Results:
-    """The monolithic reference: ``rotorcosim.cosim.reference:run_reference(scenario)``."""
+    """The monolithic reference: ``rotorcosim.cosim.reference:run_reference(scenario)``.
+
+    For an SSP package's scenario the reference composes the builtin components its
+    FMUs were exported from (``Scenario.model_text``).
+    """
+    if scenario.model_text is not None:
+        from .scenario import parse_scenario
+
+        scenario = parse_scenario(scenario.model_text, origin=scenario.origin,
+                                  base_dir=scenario.base_dir, name=scenario.name)
     try:
         mod = importlib.import_module("rotorcosim.cosim.reference")
     except ImportError as exc:
