@@ -29,6 +29,7 @@ from urllib.parse import quote
 from lxml import etree
 
 from ..loading import load_scenario
+from ..results import umask_mode
 from ..scenario import ExperimentSpec, OutputSpec, Scenario, split_name
 from ..slaves import ModelInfo, file_sha256
 from .common import (
@@ -310,6 +311,7 @@ def _assign_resources(comps: Mapping[str, _ExportComponent]) -> dict[str, str]:
 def _atomic_target(path: Path):
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.chmod(fd, umask_mode())  # the written file as readable as any other of the user's
     os.close(fd)
     return Path(tmp)
 

@@ -90,6 +90,20 @@ def test_exported_ssd_validates_against_the_official_schemas(tmp_path):
     assert schema.validate(doc), schema.error_log
 
 
+def test_exported_files_get_the_umask(tmp_path):
+    import os
+    import stat
+
+    old = os.umask(0o022)
+    try:
+        package = ssp.export_ssp("jeffcott", tmp_path / "j.ssp")
+        ssd = ssp.export_ssd("jeffcott", tmp_path / "u" / "SystemStructure.ssd")
+    finally:
+        os.umask(old)
+    for p in (package, ssd, *(tmp_path / "u" / "resources").iterdir()):
+        assert stat.S_IMODE(p.stat().st_mode) == 0o644, p
+
+
 def test_vendor_annotations_only_where_the_standard_allows_them(tmp_path):
     """Our annotation is one ``ssc:Annotation`` in an ``ssd:Annotations`` element; the
     standard elements alone say that the system is FMU co-simulation components."""
