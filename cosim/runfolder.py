@@ -198,8 +198,11 @@ class RunFolder:
 
     def _sweep_stale(self) -> None:
         """Remove temporary folders of runs into this target that were killed."""
-        for p in self.target.parent.glob(f".{glob_escape(self.target.name)}.*.tmp"):
-            if p.is_dir() and p != self._tmp:
+        # exactly the names mkdtemp gave this target's folders (not another target's
+        # ".<name>.x.<random>.tmp", whose run may be going on)
+        mine = re.compile(rf"^\.{re.escape(self.target.name)}\.[a-z0-9_]{{8}}(\.old)?\.tmp$")
+        for p in self.target.parent.iterdir():
+            if mine.match(p.name) and p.is_dir() and p != self._tmp:
                 shutil.rmtree(p, ignore_errors=True)
 
     # -- the temporary folder ------------------------------------------------
@@ -263,11 +266,6 @@ class RunFolder:
                 for p in self._created:  # innermost first
                     with contextlib.suppress(OSError):
                         p.rmdir()
-
-
-def glob_escape(name: str) -> str:
-    """``name`` with glob metacharacters escaped."""
-    return re.sub(r"([*?\[])", r"[\1]", name)
 
 
 # ---------------------------------------------------------------------------

@@ -289,12 +289,15 @@ def test_run_folder_left_without_commit_leaves_nothing(tmp_path):
 
 def test_run_folder_sweeps_folders_of_killed_runs(tmp_path):
     target = tmp_path / "run"
-    stale = tmp_path / ".run.abc123.tmp"
+    stale = tmp_path / ".run.abc123_z.tmp"
     stale.mkdir()
     (stale / "results.csv").write_text("half")
+    other = tmp_path / ".run.x.abc123_z.tmp"  # the temporary folder of target "run.x"
+    other.mkdir()
     with RunFolder(target) as rf:
         rf.commit({"status": "complete"})
     assert not stale.exists() and files(target) == {"summary.json"}
+    assert other.is_dir()
 
 
 def test_run_folder_lock_is_exclusive(tmp_path):
