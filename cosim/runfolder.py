@@ -24,7 +24,7 @@ Example
 >>> target = pathlib.Path(tempfile.mkdtemp()) / "run"
 >>> with RunFolder(target) as rf:
 ...     _ = (rf.path / "results.csv").write_text("time\\n0.0\\n")
-...     rf.commit({"status": "complete"})
+...     _ = rf.commit({"status": "complete"})
 >>> sorted(p.name for p in target.iterdir())
 ['results.csv', 'summary.json']
 """
