@@ -17,7 +17,7 @@ import inspect
 import logging
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Callable, Literal, Mapping, Sequence
 
 from .execution import Execution, ExecutionReport, _metadata, _results, simulate
 from .loading import load_scenario
@@ -187,7 +187,8 @@ def execute_scenario(scenario: Scenario, *, quiet: bool | None = None,
     return _results(ts, report, meta)
 
 
-def _reference_results(scenario: Scenario, *, quiet: bool | None) -> Results:
+def _reference_results(scenario: Scenario, *, quiet: bool | None,
+                       method: str = "cvodes") -> Results:
     """The monolithic reference: ``rotorcosim.cosim.reference:run_reference(scenario)``.
 
     For an SSP package's scenario the reference composes the builtin components its
@@ -203,7 +204,7 @@ def _reference_results(scenario: Scenario, *, quiet: bool | None) -> Results:
     except ImportError as exc:
         raise ScenarioError(scenario.origin, "", f"reference runs need "
                             f"rotorcosim.cosim.reference, which is not available ({exc})") from None
-    res = mod.run_reference(scenario, quiet=quiet)
+    res = mod.run_reference(scenario, quiet=quiet, method=method)
     if not isinstance(res, Results):
         raise TypeError("run_reference must return a rotorcosim.cosim.results.Results")
     return res
@@ -213,7 +214,9 @@ def run_scenario(scenario: str | Path | Scenario, *, out_dir: str | Path,
                  reference: bool = False, quiet: bool | None = None,
                  plots: bool = True,
                  fmu_resolver: Callable[..., Path | Slave] | None = None,
-                 engine: Engine | None = None, force: bool = False) -> RunResult:
+                 engine: Engine | None = None,
+                 reference_method: Literal["cvodes", "fmu"] = "cvodes",
+                 force: bool = False) -> RunResult:
     """Run a scenario file (or builtin scenario name) and write its run folder.
 
     Parameters
@@ -232,6 +235,12 @@ def run_scenario(scenario: str | Path | Scenario, *, out_dir: str | Path,
     reference:
         Run the monolithic reference model (the same components composed and
         integrated as one model) instead of the FMU co-simulation.
+    reference_method:
+        How the reference integrates: ``"cvodes"`` (variable-step BDF, the
+        accuracy reference) or ``"fmu"`` (the composed model as one FMU with the
+        components' RK4 map, stepped at the scenario's step: no coupling error,
+        much faster for stiff contact systems); see
+        :func:`~rotorcosim.cosim.reference.run_reference`.
     quiet:
         ``True``: no progress bar; ``False``: always; ``None``: only on a TTY.
     plots:
@@ -283,7 +292,8 @@ def run_scenario(scenario: str | Path | Scenario, *, out_dir: str | Path,
     with RunFolder(target, force=force) as rf:
         try:
             results, streamed = _simulate(scn, rf, reference=reference, quiet=quiet,
-                                          fmu_resolver=fmu_resolver)
+                                          fmu_resolver=fmu_resolver,
+                                          reference_method=reference_method)
         except KeyboardInterrupt:
             raise RunInterrupted(target, written=False) from None
         report = getattr(results, "report", None)
@@ -319,9 +329,10 @@ class RunInterrupted(KeyboardInterrupt):
 
 
 def _simulate(scn: Scenario, rf: RunFolder, *, reference: bool, quiet: bool | None,
-              fmu_resolver) -> tuple[Results, StreamingObserver | None]:
+              fmu_resolver, reference_method: str = "cvodes"
+              ) -> tuple[Results, StreamingObserver | None]:
     if reference:
-        return _reference_results(scn, quiet=quiet), None
+        return _reference_results(scn, quiet=quiet, method=reference_method), None
     if scn.outputs.stream:
         files = {"csv": rf.path / "results.csv", "hdf5": rf.path / "results.h5"}
         return _execute_streamed(scn, files, quiet=quiet, fmu_resolver=fmu_resolver)

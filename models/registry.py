@@ -17,6 +17,7 @@ BUILTIN: dict[str, str] = {
     "jeffcott": "rotorcosim.models.jeffcott:jeffcott",
     "rotor": "rotorcosim.models.rotor.table1:rotor",
     "rotor_fe": "rotorcosim.models.rotor.table1:rotor_fe",
+    "rotor_two_plane": "rotorcosim.models.rotor.table1:rotor_two_plane",
     "amb": "rotorcosim.models.bearings.amb:amb",
     "amb_controller": "rotorcosim.models.bearings.amb_controller:amb_controller",
     "amb_actuator": "rotorcosim.models.bearings.amb_actuator:amb_actuator",
@@ -62,7 +63,7 @@ def builtin_component(name: str, **options) -> Component:
 
 #: keywords of :func:`rotorcosim.fmus.build_fmu`; other ``build`` options of a
 #: scenario component are options of the builtin model's factory
-BUILD_KEYWORDS = ("method", "n_substeps", "max_step", "default_step", "use_cache")
+BUILD_KEYWORDS = ("method", "n_substeps", "max_step", "default_step", "use_cache", "fmi_version")
 
 
 def split_build_options(options) -> tuple[dict, dict]:

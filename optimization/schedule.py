@@ -60,6 +60,8 @@ from typing import Any, Literal
 import casadi as ca
 import numpy as np
 
+from ..models.bearings.hydraulic import servo_acceleration
+from ..models.bearings.tdb import mount_force
 from ..models.component import ComponentError
 
 from .actuation import (Actuation, ActuationProblem, _c, _cmul, _cx, _s_start, assess_actuation,
@@ -125,7 +127,7 @@ def reduced_model(ap: ActuationProblem, *, fit_radius: float = 6.5e-4,
 
     Example
     -------
-    >>> from rotorcosim.optimization.actuation import fig9_actuation_problem
+    >>> from rotorcosim.optimization.verify import fig9_actuation_problem
     >>> m = reduced_model(fig9_actuation_problem())
     >>> m.ode.size1_in(0), m.amb_fit_error < 5e-3
     (13, True)
@@ -156,7 +158,7 @@ def reduced_model(ap: ActuationProblem, *, fit_radius: float = 6.5e-4,
         Zim = Zim + z.imag * rho**j
     F_amb = -ca.vertcat(Zre * wr[0] - Zim * wr[1], Zre * wr[1] + Zim * wr[0]) \
         + _cmul(1j * ap.amb.stiffness_slope, dr) + _cmul(ap.amb.counter_force_gain, u[2:4])
-    F_mount = -p.k_b * (wb - wc) - p.c_b * (vb - vc)
+    F_mount = mount_force(p.k_b, p.c_b, wb - wc, vb - vc)
     U = _c(ap.unbalance)
 
     def acc(F, m, w, dw):  # w'' from m (w'' + 2 i Omega w' - Omega^2 w) = F
@@ -164,7 +166,7 @@ def reduced_model(ap: ActuationProblem, *, fit_radius: float = 6.5e-4,
 
     a_r = acc(U + F_amb + Fc, p.m_r, wr, dr)
     a_b = acc(F_mount - Fc, p.m_b, wb, db)
-    a_c = -2.0 * jw(dc) + W * W * wc + wh * wh * (u[0:2] - wc) - 2.0 * zh * wh * vc
+    a_c = -2.0 * jw(dc) + W * W * wc + servo_acceleration(u[0:2], wc, vc, corner=wh, damping=zh)
     ode = ca.Function("rub_reduced_ode", [X, u],
                       [ca.vertcat(dr, db, dc, a_r, a_b, a_c, cf.f_normal)], ["X", "u"], ["Xdot"])
     out = ca.Function("rub_reduced_out", [X], [ca.vertcat(cf.f_normal, cf.gap)], ["X"], ["y"])
@@ -179,7 +181,7 @@ def trapped_state(model: ReducedModel) -> np.ndarray:
 
     Example
     -------
-    >>> from rotorcosim.optimization.actuation import fig9_actuation_problem
+    >>> from rotorcosim.optimization.verify import fig9_actuation_problem
     >>> m = reduced_model(fig9_actuation_problem())
     >>> x = trapped_state(m)
     >>> 1700 < float(m.outputs(x)[0]) < 2000
@@ -267,7 +269,7 @@ class Schedule:
         """The actuation held after the schedule."""
         return self.actuation(self.segments - 1)
 
-    def events(self, *, tdb: str = "tdb", amb: str = "amb",
+    def events(self, *, tdb: str = "tdb", amb: str = "amb", counter: str | None = None,
                step: float = 1e-5) -> list[dict[str, Any]]:
         """``[[events]]``: envelope and first segment at the decision time, then one per segment.
 
@@ -277,7 +279,7 @@ class Schedule:
         for k in range(self.segments):
             t = self.decision_time + k * self.segment_duration
             t = round(t / step) * step
-            vals = self.actuation(k).parameters(tdb=tdb, amb=amb)
+            vals = self.actuation(k).parameters(tdb=tdb, amb=amb, counter=counter)
             if k == 0:
                 vals[f"{tdb}.whirl_start_time"] = self.decision_time + self.start_delay
                 vals[f"{tdb}.whirl_ramp_time"] = self.ramp_time
@@ -337,7 +339,7 @@ def simulate_schedule(model: ReducedModel, schedule: Schedule | Actuation, *, ho
 
     Example
     -------
-    >>> from rotorcosim.optimization.actuation import fig9_actuation_problem
+    >>> from rotorcosim.optimization.verify import fig9_actuation_problem
     >>> m = reduced_model(fig9_actuation_problem())
     >>> t, f, gap = simulate_schedule(m, Actuation(1e-4, 3.67), horizon=0.03)
     >>> bool(f[0] > 1000 and f[-1] == 0.0)
@@ -489,7 +491,7 @@ class ScheduleResult:
 
 def optimize_schedule(ap: ActuationProblem, *, decision_time: float = 0.15,
                       options: ScheduleOptions = ScheduleOptions(),
-                      initial: Actuation | None = None) -> ScheduleResult:
+                      initial: Actuation | None = None, progress=None) -> ScheduleResult:
     """Optimal start, ramp and segment actuation from the trapped rub (multiple shooting).
 
     Parameters
@@ -500,6 +502,8 @@ def optimize_schedule(ap: ActuationProblem, *, decision_time: float = 0.15,
         Absolute time the schedule starts (the scenario's actuation time).
     options:
         :class:`ScheduleOptions`.
+    progress:
+        Optional callable taking one line per stage.
     initial:
         Start guess for every segment; default: the least-effort steady
         actuation of :func:`~.actuation.optimize_actuation` (a second start is
@@ -507,7 +511,7 @@ def optimize_schedule(ap: ActuationProblem, *, decision_time: float = 0.15,
 
     Example
     -------
-    >>> from rotorcosim.optimization.actuation import fig9_actuation_problem
+    >>> from rotorcosim.optimization.verify import fig9_actuation_problem
     >>> opt = ScheduleOptions(horizon=0.01, intervals=10, segments=2, substeps=50)
     >>> r = optimize_schedule(fig9_actuation_problem(), options=opt)  # doctest: +SKIP
     >>> r.contact_impulse_Ns < r.passive_impulse_Ns                     # doctest: +SKIP
@@ -515,7 +519,9 @@ def optimize_schedule(ap: ActuationProblem, *, decision_time: float = 0.15,
     """
     t_all = time.perf_counter()
     opt = options
+    say = progress or (lambda _line: None)
     p, lim = ap.problem, ap.limits
+    say("schedule: reduced rotating-frame model and its trapped rub")
     model = reduced_model(ap)
     x0 = trapped_state(model)
     sc = model.scale
@@ -574,6 +580,7 @@ def optimize_schedule(ap: ActuationProblem, *, decision_time: float = 0.15,
     solver = ca.nlpsol("schedule", "ipopt", {"x": z, "f": J, "g": ca.vertcat(*g)}, ipopt)
     # starts: steady optimum, Fig. 9 actuation
     if initial is None:
+        say("schedule: steady least-effort actuation (first start)")
         steady = optimize_actuation(ap, actuators=opt.actuators).actuation
     else:
         steady = initial
@@ -591,9 +598,11 @@ def optimize_schedule(ap: ActuationProblem, *, decision_time: float = 0.15,
         xs0 = _initial_states(shoot, model, x0, sched0, N, dt)
         z0 = np.concatenate([np.tile(a0, K), [0.0, 2 * opt.min_ramp / T],
                              (xs0 / sc[:, None]).T.reshape(-1), s_guess])
+        say(f"schedule: IPOPT from the {name}")
         t0 = time.perf_counter()
         sol = solver(x0=z0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         st = solver.stats()
+        say(f"schedule: {st['return_status']} after {st['iter_count']} iterations")
         starts.append(ScheduleStart(name, str(st["return_status"]), bool(st["success"]),
                                     int(st["iter_count"]), time.perf_counter() - t0,
                                     float(sol["f"])))

@@ -56,7 +56,7 @@ def _with_step(scn: Scenario, step: float) -> Scenario:
 
 
 def main_run(args) -> int:
-    """``rotorcosim run [SCENARIO] [--out DIR] [--force] [--reference] [--step H] [-q]``.
+    """``rotorcosim run [SCENARIO] [--out DIR] [--force] [--reference [--reference-method M]] [--step H] [-q]``.
 
     ``SCENARIO`` defaults to the builtin ``fig9`` scenario (``jeffcott`` where
     that is not installed); ``--out`` defaults to :func:`default_out_dir`;
@@ -82,6 +82,7 @@ def main_run(args) -> int:
                    else default_out_dir(name, scn, reference=reference))
             result = run_scenario(scn, out_dir=out, reference=reference, quiet=quiet,
                                   engine=getattr(args, "engine", None),
+                                  reference_method=getattr(args, "reference_method", "cvodes"),
                                   force=bool(getattr(args, "force", False)))
         except (ScenarioError, RunFolderError) as exc:
             print(f"error: {exc}", file=sys.stderr)
@@ -99,6 +100,8 @@ def main_run(args) -> int:
         print(f"  {kind:<17} {path}")
     for key, value in _flat(result.figures):
         print(f"  {key:<40} {value}")
+    for note in result.summary.get("notes", ()):
+        print(f"note: {note}", file=sys.stderr)
     if result.partial:
         print(f"error: {result.error}", file=sys.stderr)
         return 1
