@@ -166,6 +166,19 @@ static int integrate(Model *m, double ta, double tb, double t0, double hmax) {
 }
 
 #if HAS_CLOCK
+static double sample_period(const Model *m) { return m->d.p[CLOCK_PARAM]; }
+
+static void discrete_update(Model *m, double t, double t0) {
+    double xdn[PAD(N_XD)];
+    stage_inputs(m, t - t0);
+    m->arg[0] = &t; m->arg[1] = m->d.x; m->arg[2] = m->d.xd;
+    m->arg[3] = m->ustage; m->arg[4] = m->d.p;
+    m->res[0] = xdn;
+    RC_UPD(m->arg, m->res, m->iw, m->w, 0);
+    memcpy(m->d.xd, xdn, sizeof(double) * N_XD);
+}
+#endif
+
 /* A state became non-finite: name the first such state variable (model order) and the
    parameter or input of largest magnitude, the usual cause when it is extreme. */
 static int non_finite_state(Model *m, const char *api, double t0, double t1) {
@@ -186,19 +199,6 @@ static int non_finite_state(Model *m, const char *api, double t0, double t1) {
                    "overflows the model; with sensible values the step is too large)", api, t0,
                    t1, rc_vr_name((unsigned)(VR_X + j)), m->d.x[j], rc_vr_name((unsigned)big), v);
 }
-
-static double sample_period(const Model *m) { return m->d.p[CLOCK_PARAM]; }
-
-static void discrete_update(Model *m, double t, double t0) {
-    double xdn[PAD(N_XD)];
-    stage_inputs(m, t - t0);
-    m->arg[0] = &t; m->arg[1] = m->d.x; m->arg[2] = m->d.xd;
-    m->arg[3] = m->ustage; m->arg[4] = m->d.p;
-    m->res[0] = xdn;
-    RC_UPD(m->arg, m->res, m->iw, m->w, 0);
-    memcpy(m->d.xd, xdn, sizeof(double) * N_XD);
-}
-#endif
 
 int rc_exit_initialization(Model *m) {
 #if HAS_CLOCK
