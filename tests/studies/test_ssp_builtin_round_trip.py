@@ -24,7 +24,8 @@ from rotorcosim.cosim.run import run_scenario
 from rotorcosim.cosim.scenario import parse_scenario
 from rotorcosim.studies.cli import main
 
-BUILTINS = ["jeffcott", "fig9", "fig9_antiphase", "thermal_short", "thermal_spiral"]
+BUILTINS = ["jeffcott", "fig9", "fig9_antiphase", "thermal_short", "thermal_spiral", "drop",
+            "drop_backward"]
 #: summary entries that describe the run rather than its results
 VOLATILE = {"origin", "wall_time_s", "us_per_step", "manifest", "scenario_origin"}
 
