@@ -35,14 +35,16 @@ import csv
 import json
 import math
 import os
+import signal
 import tempfile
+import threading
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterator, Mapping
 
 import numpy as np
 
-__all__ = ["Results", "atomic_write", "write_csv", "write_hdf5", "write_summary",
+__all__ = ["Results", "atomic_write", "write_csv", "write_csv_aside", "write_hdf5", "write_summary",
            "read_csv", "read_hdf5", "signal_statistics", "amplitude_spectrum",
            "StreamWriter", "CsvStream", "Hdf5Stream", "RunningStatistics"]
 
@@ -186,14 +188,87 @@ def _atomic_path(path: Path) -> Iterator[Path]:
 # writers
 
 
+#: rows formatted and written at a time by the CSV writers
+CSV_BLOCK = 8192
+
+
+def _csv_rows(time, values) -> str:
+    """CSV text of rows ``time[i], values[i, :]``: each number as ``repr(float)``.
+
+    The shortest text that reads back to the same double; numpy converts the
+    block to Python floats at once and the formatting runs in C (``repr``
+    mapped over each row), so a block costs a fraction of formatting value
+    by value. Bytes are those of ``csv.writer`` on
+    ``repr(float(v))`` strings (none needs quoting).
+    """
+    rows = np.column_stack((np.asarray(time, dtype=float),
+                            np.asarray(values, dtype=float))).tolist()
+    return "".join([",".join(map(repr, row)) + "\n" for row in rows])
+
+
+def _write_csv_blocks(fh, time, values) -> None:
+    for i in range(0, len(time), CSV_BLOCK):
+        fh.write(_csv_rows(time[i:i + CSV_BLOCK], values[i:i + CSV_BLOCK]))
+
+
 def write_csv(results: Results, path: str | os.PathLike) -> None:
-    """``time`` then one column per signal, full double precision (``repr``)."""
+    """``time`` then one column per signal, full double precision (``repr``), in row blocks."""
     with atomic_write(path) as fh:
         w = csv.writer(fh, lineterminator="\n")
         w.writerow(("time",) + results.names)
-        vals = results.values
-        for i, t in enumerate(results.time):
-            w.writerow([repr(float(t))] + [repr(float(v)) for v in vals[i]])
+        _write_csv_blocks(fh, results.time, results.values)
+
+
+class CsvWrite:
+    """A :func:`write_csv` started by :func:`write_csv_aside`; :meth:`wait` finishes it."""
+
+    def __init__(self, path: Path, pid: int | None = None, pipe: int | None = None):
+        self.path, self._pid, self._pipe = path, pid, pipe
+
+    def wait(self) -> None:
+        """Wait for the writer; raise ``OSError`` naming the file if it failed."""
+        if self._pid is None:
+            return
+        pid, self._pid = self._pid, None
+        with os.fdopen(self._pipe, "rb") as fh:
+            message = fh.read().decode(errors="replace")
+        _, status = os.waitpid(pid, 0)
+        if os.waitstatus_to_exitcode(status) != 0:
+            raise OSError(f"{self.path}: writing the CSV failed ({message or status})")
+
+
+def write_csv_aside(results: Results, path: str | os.PathLike) -> CsvWrite:
+    """Write ``results.csv`` in a forked process while the caller goes on; ``.wait()`` joins.
+
+    Formatting every number as text is the costly part of writing results;
+    on a second core it runs while the caller writes HDF5, the summary and
+    the figures. The file is the same as :func:`write_csv`'s (that function
+    writes it, atomically); an interrupt (SIGINT) does not stop it, and if the
+    caller fails before :meth:`CsvWrite.wait` the file is still completed. Where
+    ``fork`` is not available or other threads run in the process, it is
+    written here and now.
+    """
+    path = Path(path)
+    if not (hasattr(os, "fork") and os.name == "posix") or threading.active_count() > 1:
+        write_csv(results, path)
+        return CsvWrite(path)
+    read_end, write_end = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: write, report, leave without running the parent's exit code
+        code = 1
+        try:
+            # an interrupt stops the run, not the writing of the results it has
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+            os.close(read_end)
+            write_csv(results, path)
+            code = 0
+        except BaseException as exc:  # noqa: BLE001 - reported to the parent
+            with contextlib.suppress(Exception):
+                os.write(write_end, f"{type(exc).__name__}: {exc}".encode()[:4000])
+        finally:
+            os._exit(code)
+    os.close(write_end)
+    return CsvWrite(path, pid, read_end)
 
 
 def _json_default(o):
@@ -329,9 +404,7 @@ class CsvStream(StreamWriter):
         self._w.writerow(("time",) + self.names)
 
     def _append(self, time, values):
-        w = self._w
-        for i, t in enumerate(time):
-            w.writerow([repr(float(t))] + [repr(float(v)) for v in values[i]])
+        _write_csv_blocks(self._fh, time, values)
 
     def _finish(self, *, partial, error, metadata):
         self._fh.flush()

@@ -10,6 +10,7 @@ disk. The loop itself is :class:`~rotorcosim.cosim.execution.Execution`.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import dataclasses
 import importlib
@@ -32,7 +33,7 @@ from .results import (
     Results,
     read_hdf5,
     signal_statistics,
-    write_csv,
+    write_csv_aside,
     write_hdf5,
     write_summary,
 )
@@ -344,8 +345,23 @@ def _write_run(scn: Scenario, rf: RunFolder, results: Results, streamed, hook, *
     """Write the result files, the summary hook's figures and plots, then commit ``rf``."""
     out = rf.path
     files = {"csv": out / "results.csv", "hdf5": out / "results.h5"}
+    try:
+        return _write_files(scn, rf, results, streamed, hook, files, reference=reference,
+                            plots=plots, jobs=(jobs := []))
+    finally:
+        for job in jobs:  # the CSV is complete before the folder is moved or removed
+            with contextlib.suppress(OSError):
+                job.wait()
+
+
+def _write_files(scn: Scenario, rf: RunFolder, results: Results, streamed, hook,
+                 files: dict[str, Path], *, reference: bool, plots: bool,
+                 jobs: list) -> dict[str, Any]:
+    out = rf.path
+    csv_job = None
     if streamed is None:
-        write_csv(results, files["csv"])
+        csv_job = write_csv_aside(results, files["csv"])  # formatted on another core
+        jobs.append(csv_job)
         write_hdf5(results, files["hdf5"])
         reached = float(results.time[-1]) if len(results) else None
         signals = signal_statistics(results)
@@ -386,6 +402,9 @@ def _write_run(scn: Scenario, rf: RunFolder, results: Results, streamed, hook, *
         summary["error"] = (f"{summary['error']}; " if summary["error"] else "") + \
             f"{_interrupt_text()} while the summary and figures were written"
     files["summary"] = out / "summary.json"
+    if csv_job is not None:
+        jobs.remove(csv_job)
+        csv_job.wait()
     with blocked_signals():
         summary = rf.commit(summary)
     return {"results": results, "files": files, "summary": summary, "figures": figures,

@@ -31,6 +31,7 @@ from typing import Literal
 
 from ..models.component import Component
 
+from .cache import cache_dir
 from .codegen import Method, generate, model_identifier
 from .model_description import model_description_xml
 from .model_description3 import build_description_xml, model_description_xml3
@@ -87,15 +88,6 @@ _last: list[BuildInfo] = []
 def last_build_info() -> BuildInfo | None:
     """What the most recent :func:`build_fmu` call did (cache hit, time)."""
     return _last[-1] if _last else None
-
-
-def cache_dir() -> Path:
-    """``$ROTORCOSIM_CACHE`` or ``~/.cache/rotorcosim`` (``$XDG_CACHE_HOME`` honoured)."""
-    env = os.environ.get("ROTORCOSIM_CACHE")
-    if env:
-        return Path(env).expanduser()
-    base = os.environ.get("XDG_CACHE_HOME") or (Path.home() / ".cache")
-    return Path(base) / "rotorcosim"
 
 
 def _fmi_headers(flavour: _Flavour) -> dict[str, str]:
