@@ -179,6 +179,27 @@ static void discrete_update(Model *m, double t, double t0) {
 }
 #endif
 
+/* A state became non-finite: name the first such state variable (model order) and the
+   parameter or input of largest magnitude, the usual cause when it is extreme. */
+static int non_finite_state(Model *m, const char *api, double t0, double t1) {
+    int j = 0, k, big = -1;
+    double vbig = -1.0, v;
+    while (j < N_X - 1 && isfinite(m->d.x[j])) j++;
+    for (k = 0; k < N_P + N_U; k++) {
+        v = k < N_P ? m->d.p[k] : m->d.u[k - N_P];
+        if (fabs(v) > vbig) { vbig = fabs(v); big = k; }
+    }
+    if (big < 0)
+        return set_msg(m, "%s: the state became non-finite in [%g, %g]: first non-finite state "
+                       "%s = %g; the step is too large for this model", api, t0, t1,
+                       rc_vr_name((unsigned)(VR_X + j)), m->d.x[j]);
+    v = big < N_P ? m->d.p[big] : m->d.u[big - N_P];
+    return set_msg(m, "%s: the state became non-finite in [%g, %g]: first non-finite state "
+                   "%s = %g; largest parameter or input: %s = %g (an extreme value there "
+                   "overflows the model; with sensible values the step is too large)", api, t0,
+                   t1, rc_vr_name((unsigned)(VR_X + j)), m->d.x[j], rc_vr_name((unsigned)big), v);
+}
+
 int rc_exit_initialization(Model *m) {
 #if HAS_CLOCK
     double Ts = sample_period(m);
@@ -215,8 +236,7 @@ int rc_do_step(Model *m, double t0, double h, const char *api) {
 #endif
     if (s) return s;
     if (!all_finite(m->d.x, N_X))
-        return set_msg(m, "%s: the state became non-finite in [%g, %g]; the step is too large for this model",
-                       api, t0, t1);
+        return non_finite_state(m, api, t0, t1);
     for (i = 0; i < N_U; i++) m->d.u[i] += m->d.du[i] * h;
     m->d.t = t1;
     m->y_valid = 0;
