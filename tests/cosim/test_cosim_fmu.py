@@ -103,6 +103,7 @@ def coupling_error(paths, reference, algorithm, h):
     return float(np.max(np.abs(coupling_deviation(paths, reference, algorithm, h))))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("algorithm", [Jacobi, GaussSeidel])
 def test_coupling_error_converges_first_order(fmu_paths, reference, algorithm):
     steps = np.array([1e-4, 5e-5, 2.5e-5, 1.25e-5])

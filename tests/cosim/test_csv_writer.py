@@ -75,6 +75,7 @@ def test_a_failure_aside_names_the_file(tmp_path):
         job.wait()
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not hasattr(os, "fork"), reason="needs fork")
 def test_an_interrupt_does_not_stop_the_writing_aside(tmp_path):
     r = awkward_results(200_000)

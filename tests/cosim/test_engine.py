@@ -77,6 +77,7 @@ def run_rotors(paths, kind, engine, extrapolation, ratios, *, stop=3e-3):
     return res, sampler.seen, coarse.arrays()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("extrapolation", ["none", "linear"])
 @pytest.mark.parametrize("kind", ["gauss-seidel", "jacobi"])
 @pytest.mark.parametrize("ratios", [{}, {"b": 2, "s": 3}], ids=["single-rate", "multi-rate"])

@@ -59,6 +59,7 @@ def fmi2_runs(tmp_path_factory):
     return {e: _run(d, _fig9(fmi3=()), f"fmi2_{e}", engine=e) for e in ("python", "compiled")}
 
 
+@pytest.mark.slow
 def test_mixed_fmi2_fmi3_system_equals_its_fmi2_twin_in_both_engines(fmi2_runs, tmp_path):
     assert fmi2_runs["compiled"].results.metadata["engine"] == "compiled"
     for engine in ("python", "compiled"):

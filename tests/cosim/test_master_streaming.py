@@ -153,6 +153,7 @@ def peak_memory(observer_factory, n_steps):
     return peak
 
 
+@pytest.mark.slow
 def test_streaming_memory_does_not_grow_with_the_run(tmp_path):
     def streaming():
         return StreamingObserver(None, writers=[CsvStream(tmp_path / "r.csv", chunk=128)],

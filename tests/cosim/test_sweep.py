@@ -311,6 +311,7 @@ def test_event_time_and_experiment_sweeps_serial(tmp_path):
     assert abs(f90 - f0) > 1e-5
 
 
+@pytest.mark.slow
 def test_failed_points_are_recorded_and_the_sweep_goes_on(tmp_path, hook_dir):
     """Out-of-bounds value, FMU error, exception in a worker, dying worker; own local cluster."""
     scn = tmp_path / "s.toml"

@@ -238,6 +238,7 @@ def _comparable(rows):
     return [{k: v for k, v in r.items() if not k.endswith("wall_time_s")} for r in rows]
 
 
+@pytest.mark.slow
 def test_sweep_on_a_cluster_sharing_nothing_equals_the_serial_sweep(tmp_path, cluster, client,
                                                                    client_cache, monkeypatch):
     root = tmp_path / "client"

@@ -26,6 +26,7 @@ def built():
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", list(FACTORIES))
 def test_amb_fmus_validate(built, name):
     comp, path = built[name]

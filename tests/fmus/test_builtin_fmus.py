@@ -8,6 +8,7 @@ from rotorcosim.fmus import build_fmu
 from rotorcosim.models.registry import builtin_component, builtin_names
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", builtin_names())
 def test_builtin_fmu_validates(name, capsys):
     path = build_fmu(builtin_component(name))

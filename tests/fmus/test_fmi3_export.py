@@ -21,6 +21,7 @@ from rotorcosim.fmus.model_description3 import derivative_unit
 from rotorcosim.models.registry import builtin_component, builtin_names
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", builtin_names())
 def test_builtin_fmi3_export_validates(name):
     c = builtin_component(name)

@@ -108,6 +108,7 @@ def _finite_differences(c, x, xd, u, du, p):
     return fd, np.abs(jt[:, 0]) + np.abs(jx) @ np.abs(f) + np.abs(ju) @ np.abs(du)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", builtin_names())
 def test_output_derivatives_equal_finite_differences_of_g(name):
     c = builtin_component(name)

@@ -56,6 +56,7 @@ def test_measured_restitution_and_energy_of_one_impact(e):
     assert d_ke == pytest.approx((1 - e_meas**2) * 0.5 * M_RED * 0.3**2, rel=1e-6)
 
 
+@pytest.mark.slow
 def test_default_restitution_is_velocity_independent():
     """Latched impact velocity: the same e from 0.15 to 1 m/s (Hertz + chi/v scaling).
 

@@ -54,6 +54,7 @@ def test_base_response_at_100_and_800_Hz(freq, gain, phase_deg):
     assert 20 * math.log10(abs(ref)) > -3.0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("freq", [50.0, 800.0, 3000.0])
 def test_stroke_and_force_limits_hold_under_a_large_command(freq):
     """A 1 mm command (10x the stroke): |x_c| <= 0.1 mm and |F_act| <= 10 kN at all times."""

@@ -62,6 +62,7 @@ def _step_response(sys_, F, t, speed, out):
     return X[:, :n] @ (out @ sys_.T).T
 
 
+@pytest.mark.slow
 def test_step_load_reduced_component_vs_full_model(rotor, reduced):
     """100 N step at the TDB: reduced component (CVODES) against the exact full-model response."""
     stations = ["amb", "tdb", "seal"]

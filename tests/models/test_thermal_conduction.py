@@ -143,6 +143,7 @@ def test_axial_conduction_does_not_change_the_total_bend():
     assert abs(spread) < 0.6 * abs(no_spread)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sec", [SOLID, HOLLOW], ids=["solid", "hollow"])
 @pytest.mark.parametrize("s", [0.0, 0.05j, 2.0 + 1j])
 def test_temperature_response_solves_the_conduction_problem(sec, s):

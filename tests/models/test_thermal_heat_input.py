@@ -144,6 +144,7 @@ def _simulate(seal, *, speed, omega, Z_X, Z_Y, dt=1e-3, t_end=61.0, n_modes=24):
     return np.mean(psi[window] * np.exp(-1j * omega * ts[window]))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("contact, f0", [("intermittent", 0.0), ("preloaded", 20.0)])
 def test_time_domain_rub_and_conduction_reproduce_eq20(contact, f0):
     """Prescribed elliptic orbit at varpi = Omega + omega: the simulated slow bend

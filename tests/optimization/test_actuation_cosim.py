@@ -38,6 +38,7 @@ def test_problem_is_read_from_the_scenario(ap):
     assert other.amb.model == "linear"
 
 
+@pytest.mark.slow
 def test_exported_scenario_holds_the_optimized_events(tdb_opt):
     text = actuation_scenario(tdb_opt.actuation)
     data = tomllib.loads(text)
@@ -65,6 +66,7 @@ def test_optimized_tdb_whirl_recovers_in_cosimulation(ap, tdb_opt):
     assert abs(w_cosim - w_pred) < 0.05 * abs(w_pred)
 
 
+@pytest.mark.slow
 def test_optimized_counter_force_recovers_in_cosimulation(ap):
     r = optimize_actuation(ap, actuators="amb", options=FAST)
     a = r.actuation
@@ -74,6 +76,7 @@ def test_optimized_counter_force_recovers_in_cosimulation(ap):
     assert v.status == "complete" and v.recovered and v.contact_fraction_final == 0.0
 
 
+@pytest.mark.slow
 def test_combined_actuation_recovers_in_cosimulation(ap):
     r = optimize_actuation(ap, actuators="both", options=ActuationOptions(phase_starts=3,
                                                                           weights=(1.0, 100.0)))
@@ -89,6 +92,7 @@ def test_combined_actuation_recovers_in_cosimulation(ap):
     assert v.recovered
 
 
+@pytest.mark.slow
 def test_prediction_agrees_with_cosimulation_over_whirl_phase(ap):
     """8 phases at 0.075 mm: the steady-state prediction against the FMU co-simulation."""
     phases = np.arange(8) * math.pi / 4

@@ -38,6 +38,7 @@ def test_check_case_has_the_fig7_family(orbits):
     assert orbits["B1"].phase_lag_deg < 40.0 < 140.0 < orbits["B4"].phase_lag_deg
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("perturbation", [0.0, 0.05])
 def test_cosimulation_stays_on_the_trapped_orbit(orbits, perturbation):
     v = verify_bounce_orbit(orbits["B1"], perturbation=perturbation)
@@ -54,6 +55,7 @@ def test_cosimulation_stays_on_the_trapped_orbit(orbits, perturbation):
         assert early > 10.0 * np.ptp(np.degrees(v.impacts.angle[-5:]))  # measured 4.2 deg
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["B2", "B3", "B4"])
 def test_cosimulation_leaves_an_unstable_orbit(orbits, name):
     v = verify_bounce_orbit(orbits[name], perturbation=0.01)
@@ -137,6 +139,7 @@ def counter_force():
     return ap, optimize_actuation(ap, actuators="amb")
 
 
+@pytest.mark.slow
 def test_optimized_counter_force_frees_the_rotor_from_the_trapped_bounce(orbits, counter_force):
     from rotorcosim.optimization.actuation import assess_actuation, effective_unbalance
 
@@ -156,6 +159,7 @@ def test_optimized_counter_force_frees_the_rotor_from_the_trapped_bounce(orbits,
     assert v.free_after(0.1)  # measured: last contact at 53 ms
 
 
+@pytest.mark.slow
 def test_half_the_counter_force_leaves_the_rotor_on_a_trapped_bounce(orbits, counter_force):
     """Too little counter-force: the rotor moves to the trapped bounce orbit of the reduced
     effective unbalance, which the impulsive model predicts (measured 0.2 deg, 4 % off)."""

@@ -44,6 +44,7 @@ from rotorcosim.optimization.problem import table1_problem
 P = table1_problem()  # Table 1 data, mu = 0.05
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("restitution", [0.0, 0.1, 0.2, 0.3])
 def test_low_restitution_has_no_loop_at_all(restitution):
     """(a) plastic and nearly plastic impacts: not even an unphysical root, 1e-4 ... 10 rev."""
@@ -56,6 +57,7 @@ def test_low_restitution_has_no_loop_at_all(restitution):
 
 @pytest.mark.parametrize("restitution,n_roots", [(0.4, 2), (0.5, 2), (0.6, 2), (0.7, 2),
                                                  (0.8, 2), (0.9, 4), (0.95, 4), (1.0, 4)])
+@pytest.mark.slow
 def test_higher_restitution_roots_all_depart_outwards(restitution, n_roots):
     """(a) the only roots of the loop conditions need an outward departure (v_n+ > 0)."""
     p = P.with_(restitution=restitution)
@@ -94,6 +96,7 @@ def test_friction_range_without_orbits(mu):
     assert all("departs outwards" in c.reason for c in res.rejected)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("k,restitution", [(2, 0.8), (2, 0.5), (3, 0.8)])
 def test_multi_impact_loops_none_valid(k, restitution):
     """(c) a coarse multi-impact search (the full-grid measurement is in the module docstring)."""

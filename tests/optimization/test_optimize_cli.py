@@ -17,6 +17,7 @@ def _main(argv):
     return args.func(args)
 
 
+@pytest.mark.slow
 def test_trapped_mode_writes_the_report_and_the_verified_scenario(tmp_path):
     assert _main(["optimize", "trapped-mode", "--out", str(tmp_path)]) == 0
     r = json.loads((tmp_path / "optimization.json").read_text())
@@ -53,6 +54,7 @@ def test_trapped_mode_writes_the_report_and_the_verified_scenario(tmp_path):
     assert ev["set"]["tdb.whirl_amplitude"] == a["tdb_whirl_amplitude_m"]
 
 
+@pytest.mark.slow
 def test_schedule_writes_the_report(tmp_path):
     rc = _main(["optimize", "schedule", "--out", str(tmp_path), "--horizon", "0.01",
                 "--intervals", "10", "--segments", "2"])

@@ -172,6 +172,7 @@ def test_magnetic_amb_linearizes_to_paper_law():
     assert abs(-j[0, 2] - P.c_amb) < 1e-4 * P.c_amb and abs(j[0, 1]) < 1e-6 * P.k_amb
 
 
+@pytest.mark.slow
 def test_magnetic_amb_rub_by_harmonic_balance():
     res = solve_rub_modes(P, variant="refined", amb=magnetic_amb_law(P),
                           options=RubSolverOptions(harmonics=10))

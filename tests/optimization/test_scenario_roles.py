@@ -68,6 +68,7 @@ def _passive(scenario, model):
     return ap, assess_actuation(ap, Actuation(), bounce=False).equilibria
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("model", ["linear", "describing-function"])
 def test_black_box_identification_reproduces_the_equation_rub_modes(model):
     """The builtin controller FMU identified as a black box: rubs within 1 % and 1 deg."""
@@ -102,6 +103,7 @@ def _bad(tmp_path, argv, capsys, *words):
     assert not (out / "optimization.json").exists() and not (out / "schedule.json").exists()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("cmd", ["trapped-mode", "schedule"])
 def test_bad_optimization_inputs_exit_2_with_one_line(tmp_path, capsys, cmd, user_pid):
     text = SPLIT.read_text()

@@ -84,6 +84,7 @@ def test_schedule_events_and_export():
         ScheduleOptions(intervals=30, segments=4)
 
 
+@pytest.mark.slow
 def test_optimized_schedule_cuts_the_impulse_and_recovers_in_cosimulation(ap):
     r = optimize_schedule(ap, options=SMALL)
     assert all(s.success for s in r.starts) and len(r.starts) == 2

@@ -39,6 +39,7 @@ def errors():
     return out
 
 
+@pytest.mark.slow
 def test_orbit_error_below_one_percent_of_the_clearance_at_the_default_step(errors):
     assert load_scenario("fig9").experiment.step == STEPS[0]
     assert errors[0] < 0.01

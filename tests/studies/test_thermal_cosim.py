@@ -239,6 +239,7 @@ def test_mean_rub_linear_limits_are_the_friction_element():
 SPEEDS = [700.0, 760.0, 800.0, 820.0, 835.0, 850.0, 865.0, 880.0, 900.0, 950.0, 1000.0]
 
 
+@pytest.mark.slow
 def test_slow_time_spiral_agrees_with_nyquist_and_the_dominant_pole(spiral_scenario,
                                                                     spiral_loop):
     """11 speeds, 5 below and 6 above the threshold; linear amplitudes (initial bend 1 urad)."""
@@ -342,6 +343,7 @@ def _full_time_domain_growth(speed, k, *, dt=5e-5, t_end=8.0, every=200):
     return fit_spiral(ts, psi, window=(3.0, t_end), steady=0.0)
 
 
+@pytest.mark.slow
 def test_full_time_domain_growth_agrees_with_slow_time(spiral_scenario):
     """No unbalance: the bend spirals about 0; rotor-frame bend fitted over 3..8 s."""
     w, k = 1000.0, 8e6
@@ -368,6 +370,7 @@ def test_full_time_domain_growth_agrees_with_slow_time(spiral_scenario):
 # the scenarios end to end
 
 
+@pytest.mark.slow
 def test_thermal_short_checks_the_slow_time_averaging(tmp_path):
     r = run_scenario("thermal_short", out_dir=tmp_path, quiet=True, fmu_resolver=resolver)
     assert not r.partial, r.error

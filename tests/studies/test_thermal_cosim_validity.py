@@ -76,6 +76,7 @@ def _quasi_static_poles(loop, speed, step):
     return complex(ev[np.argmax(ev.real)]), complex(np.log(zd)) / step
 
 
+@pytest.mark.slow
 def test_slow_time_model_is_valid_where_the_quasi_static_ratio_is_small(example_scenario):
     loop = example_loop()
     records, thresholds, _ = stability_report(loop, SPEEDS)

@@ -1,6 +1,9 @@
 """Execute notebooks/thermal_bend.ipynb with its small settings."""
 
+import pytest
 
+
+@pytest.mark.slow
 def test_thermal_bend_notebook_runs(run_notebook):
     text, figures = run_notebook("thermal_bend.ipynb")
     assert "thresholds (rad/s):" in text

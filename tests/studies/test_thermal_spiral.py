@@ -66,6 +66,7 @@ def _simulate(sysc, k, *, dt=5e-5, t_end=8.0, every=200):
     return growth, drift
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("k", [2e6, 8e6])
 def test_time_domain_spiral_matches_dominant_pole(setup, k):
     red, sysc = setup

@@ -1,6 +1,9 @@
 """Execute notebooks/trapped_modes.ipynb with its small settings."""
 
+import pytest
 
+
+@pytest.mark.slow
 def test_trapped_modes_notebook_runs(run_notebook):
     text, figures = run_notebook("trapped_modes.ipynb")
     assert "co-simulated recovered=True" in text and "agreement" in text
