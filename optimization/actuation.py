@@ -90,8 +90,10 @@ from __future__ import annotations
 
 import math
 import time
+import uuid
+from collections import OrderedDict
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Callable, Iterable, Literal
 
 import casadi as ca
 import numpy as np
@@ -117,7 +119,8 @@ __all__ = ["Variant", "AMBModel", "Actuators", "SynchronousAMB", "TDBDrive", "Ac
            "tangential_deficit", "RubEquilibrium",
            "ActuationAssessment",
            "assess_actuation", "predict_recovery", "bounce_threshold", "ActuationOptions",
-           "StartStatistics", "ActuationResult", "optimize_actuation"]
+           "StartStatistics", "ActuationResult", "optimize_actuation", "StartTask",
+           "solve_start", "StartsMap"]
 
 # =============================================================================
 # prediction for a given actuation
@@ -345,8 +348,58 @@ def _start_points(ap: ActuationProblem, actuators: Actuators, opt: ActuationOpti
             for q in phases for r in phases[::2]]
 
 
+#: ``starts_map(solve_start, tasks)`` -> the results in the order of ``tasks``
+StartsMap = Callable[[Callable[["StartTask"], tuple], Iterable["StartTask"]], Iterable[tuple]]
+
+
+@dataclass(frozen=True)
+class StartTask:
+    """One IPOPT solve of :func:`optimize_actuation`: values only (picklable, no paths).
+
+    ``token`` names the problem for the solver cache of the process that
+    solves it (the NLP of one pass is built once per process, not per start).
+    """
+
+    token: str
+    problem: ActuationProblem
+    actuators: str
+    angles: tuple[float, ...]
+    u_bounce: float
+    weights: tuple[float, float]
+    ipopt: tuple[tuple[str, Any], ...]
+    z0: np.ndarray
+
+
+# (token, angles, ...) -> (solver, bounds) of the latest passes solved in this process
+_SOLVERS: OrderedDict = OrderedDict()
+
+
+def _solver(task: StartTask):
+    key = (task.token, task.actuators, task.angles, task.u_bounce, task.weights, task.ipopt)
+    hit = _SOLVERS.get(key)
+    if hit is None:
+        nlp, lbx, ubx, lbg, ubg = _nlp(task.problem, task.actuators, np.asarray(task.angles),
+                                       task.u_bounce, task.weights)
+        hit = (ca.nlpsol("actuation", "ipopt", nlp, dict(task.ipopt)), lbx, ubx, lbg, ubg)
+        _SOLVERS[key] = hit
+        while len(_SOLVERS) > 2:
+            _SOLVERS.popitem(last=False)
+    return hit
+
+
+def solve_start(task: StartTask) -> tuple[np.ndarray, float, str, bool, int, float]:
+    """Solve one start: ``(z, effort, return_status, success, iterations, wall_time_s)``."""
+    solver, lbx, ubx, lbg, ubg = _solver(task)
+    t0 = time.perf_counter()
+    sol = solver(x0=task.z0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+    st = solver.stats()
+    return (np.asarray(sol["x"]).reshape(-1), float(sol["f"]), str(st["return_status"]),
+            bool(st["success"]), int(st["iter_count"]), time.perf_counter() - t0)
+
+
 def optimize_actuation(ap: ActuationProblem, *, actuators: Actuators = "tdb",
-                       options: ActuationOptions = ActuationOptions()) -> ActuationResult:
+                       options: ActuationOptions = ActuationOptions(),
+                       starts_map: StartsMap | None = None) -> ActuationResult:
     """Least-effort synchronous actuation that leaves no trapped mode (IPOPT, multi-start).
 
     Parameters
@@ -357,6 +410,15 @@ def optimize_actuation(ap: ActuationProblem, *, actuators: Actuators = "tdb",
         ``"tdb"`` (eq 53 whirl), ``"amb"`` (counter-force) or ``"both"``.
     options:
         :class:`ActuationOptions`.
+    starts_map:
+        How the independent starts of the first pass are solved:
+        ``starts_map(solve_start, tasks)`` returns the results of
+        :func:`solve_start` in the order of ``tasks`` (default: the builtin
+        ``map``, one after another here;
+        :class:`~rotorcosim.optimization.distributed.ClusterMap` spreads them
+        over Dask workers). The exchange passes are warm-started from the best
+        point of the previous one and stay here. The same tasks give the same
+        results wherever they are solved.
 
     Returns
     -------
@@ -388,28 +450,29 @@ def optimize_actuation(ap: ActuationProblem, *, actuators: Actuators = "tdb",
     ipopt = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
              "ipopt.max_iter": int(options.max_iter), "ipopt.tol": options.tol,
              "ipopt.constr_viol_tol": 1e-9}
+    token = uuid.uuid4().hex   # names this problem in the solver cache of each process
     for _pass in range(int(options.refinements) + 1):
-        nlp, lbx, ubx, lbg, ubg = _nlp(ap, actuators, angles, u_bounce, options.weights)
-        solver = ca.nlpsol("actuation", "ipopt", nlp, ipopt)
         M = len(angles)
-        results = []
         seeds = starts if best is None else [best[0][:4]]  # exchange passes: warm start
+        tasks = []
         for x0 in seeds:
             act0 = Actuation.from_vector(np.concatenate([x0[:2] * eps_max, x0[2:] * f_max]))
             wA0 = contact_free_orbit(ap, act0) / p.c_rb
             z0 = np.concatenate([x0, np.full(M, _s_start(ap)), [wA0.real, wA0.imag]])
-            t0 = time.perf_counter()
-            sol = solver(x0=z0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-            st = solver.stats()
-            z = np.asarray(sol["x"]).reshape(-1)
-            ok = bool(st["success"])
+            tasks.append(StartTask(token, ap, actuators, tuple(angles), u_bounce,
+                                   tuple(options.weights), tuple(ipopt.items()), z0))
+        # the first pass's starts are independent: the one place a map can spread them
+        mapper = starts_map if (starts_map is not None and len(tasks) > 1) else map
+        results = []
+        for task, out in zip(tasks, mapper(solve_start, tasks)):
+            z, f, status, ok, iters, wall = out
+            act0 = Actuation.from_vector(np.concatenate([task.z0[:2] * eps_max,
+                                                         task.z0[2:4] * f_max]))
             act = Actuation.from_vector(np.concatenate([z[:2] * eps_max, z[2:4] * f_max])).clipped(
                 eps_max, f_max) if ok else None
-            stats.append(StartStatistics(act0, str(st["return_status"]), ok,
-                                         int(st["iter_count"]), time.perf_counter() - t0,
-                                         float(sol["f"]), act))
+            stats.append(StartStatistics(act0, status, ok, iters, wall, f, act))
             if ok:
-                results.append((z, float(sol["f"])))
+                results.append((z, f))
         if not results:
             status = [s.return_status for s in stats[-len(seeds):]]
             if all(st == "Infeasible_Problem_Detected" for st in status):

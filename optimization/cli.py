@@ -3,6 +3,7 @@
 ::
 
     rotorcosim optimize trapped-mode [SCENARIO] [--out DIR] [--actuators tdb|amb|both]
+                                     [--workers N | --scheduler ADDRESS]
     rotorcosim optimize schedule [SCENARIO] [--out DIR] [--horizon S] [--segments K]
 
 ``SCENARIO`` (default ``fig9``) provides the rotor, AMB and TDB data and the
@@ -127,11 +128,13 @@ def _check_actuators(roles, actuators: str) -> None:
 def trapped_mode_report(scenario="fig9", *, actuators: str = "tdb",
                         amb_model: str = "describing-function", verify: bool = True,
                         out_dir: str | Path | None = None, limits=None,
-                        progress=None) -> dict[str, Any]:
+                        progress=None, client=None) -> dict[str, Any]:
     """Trapped modes of the scenario's system, least-effort actuation, co-simulated check.
 
     Returns the content of ``optimization.json``; with ``out_dir`` also writes
     ``optimized.toml`` there. ``progress``: a callable taking one line per stage.
+    ``client``: a ``distributed.Client`` whose workers solve the multi-start and
+    run the verification (:mod:`.distributed`); ``None``: all here.
 
     Example
     -------
@@ -156,8 +159,14 @@ def trapped_mode_report(scenario="fig9", *, actuators: str = "tdb",
     bounce_modes = [{"name": o.name, "trapped": o.trapped,
                      "largest_multiplier": float(max(abs(o.multipliers))),
                      "phase_lag_deg": o.phase_lag_deg} for o in bounce.orbits]
-    say(f"least-effort actuation ({actuators}): IPOPT multi-start")
-    opt = optimize_actuation(ap, actuators=actuators)
+    starts_map = run = None
+    if client is not None:
+        from .distributed import ClusterMap, ClusterRunner
+
+        starts_map, run = ClusterMap(client), ClusterRunner(client)
+    say(f"least-effort actuation ({actuators}): IPOPT multi-start"
+        + (f" on {len(client.nthreads())} Dask worker(s)" if client is not None else ""))
+    opt = optimize_actuation(ap, actuators=actuators, starts_map=starts_map)
     a = opt.assessment
     say(f"optimum: whirl {opt.actuation.whirl_amplitude:.4g} m at "
         f"{opt.actuation.whirl_phase:.4f} rad, counter-force {opt.actuation.counter_force:.4g} N"
@@ -197,7 +206,7 @@ def trapped_mode_report(scenario="fig9", *, actuators: str = "tdb",
         write_scenario(Path(out_dir) / "optimized.toml", text)
     if verify:
         say(f"verification: co-simulating {scn.name} with the optimized actuation")
-        v = verify_actuation(opt.actuation, roles)
+        v = verify_actuation(opt.actuation, roles, run=run)
         report["verification"] = {**v.as_dict(), "scenario_file": "optimized.toml"}
     report["wall_time_s"] = time.perf_counter() - t0
     return report
@@ -295,6 +304,13 @@ def add_optimize_parser(subparsers) -> Any:
                    help="actuators to use (default: tdb, the paper's eq-53 whirl)")
     t.add_argument("--amb-model", choices=("ideal", "linear", "describing-function"),
                    default="describing-function", help="AMB model of the formulation")
+    where = t.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, default=None, metavar="N",
+                       help="solve the starts and run the verification on a local Dask "
+                            "cluster of N worker processes (default: all in this process)")
+    where.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                       help="... on the workers of this Dask scheduler (tcp://host:port); "
+                            "they need rotorcosim installed, nothing else shared")
     common.append(t)
     s = sub.add_parser("schedule", help="actuation time schedule (multiple shooting)",
                        description="Start, ramp and segment amplitudes/phases after the "
@@ -348,9 +364,8 @@ def main_optimize(args) -> int:
         path = out / ("optimization.json" if cmd == "trapped-mode" else "schedule.json")
         if cmd == "trapped-mode":
             out.mkdir(parents=True, exist_ok=True)
-            report = trapped_mode_report(scn, actuators=args.actuators, amb_model=args.amb_model,
-                                         verify=verify, out_dir=out, limits=limits,
-                                         progress=say)
+            report = _trapped_mode(args, scn, verify=verify, out=out, limits=limits,
+                                   progress=say)
         else:
             from .schedule import ScheduleOptions
 
@@ -374,6 +389,30 @@ def main_optimize(args) -> int:
         print(f"  co-simulation: recovered={v['recovered']} last contact {v['last_contact_s']} s")
         return 0 if v["recovered"] else 1
     return 0
+
+
+def _trapped_mode(args, scn, **kw) -> dict[str, Any]:
+    """``trapped_mode_report`` here, or with a client of ``--workers`` / ``--scheduler``."""
+    from ..models.component import ComponentError
+
+    kw.update(actuators=args.actuators, amb_model=args.amb_model)
+    workers, address = getattr(args, "workers", None), getattr(args, "scheduler", None)
+    if workers is None and address is None:
+        return trapped_mode_report(scn, **kw)
+    if workers is not None and workers < 1:
+        raise ComponentError(f"--workers: expected an integer >= 1, found {workers}")
+    from ..cosim.sweep.ship import open_client
+
+    try:
+        ctx = open_client(address, workers)
+        client, _local = ctx.__enter__()
+    except OSError as exc:
+        raise ComponentError(f"--scheduler {address}: expected a reachable Dask scheduler, "
+                             f"found none ({exc})") from None
+    try:
+        return trapped_mode_report(scn, client=client, **kw)
+    finally:
+        ctx.__exit__(None, None, None)
 
 
 def _limits(scn, max_whirl: float | None):

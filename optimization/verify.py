@@ -253,14 +253,18 @@ class Verification:
 
 def verify_events(text: str, *, actuation_time: float, origin: str = "optimized.toml",
                   base_dir: str | os.PathLike | None = None, final_window: float = 0.05,
-                  horizon: float | None = None) -> Verification:
-    """Co-simulate scenario ``text`` and measure the recovery (see :func:`recovery_metrics`)."""
-    from ..cosim.run import execute_scenario
+                  horizon: float | None = None, run=None) -> Verification:
+    """Co-simulate scenario ``text`` and measure the recovery (see :func:`recovery_metrics`).
+
+    ``run``: ``run(scenario) -> Results`` in place of running it here
+    (:class:`~rotorcosim.optimization.distributed.ClusterRunner` runs it on a
+    Dask worker).
+    """
     from ..cosim.scenario import parse_scenario
 
     scn = parse_scenario(text, origin=origin, base_dir=base_dir)
     t0 = time.perf_counter()
-    res = execute_scenario(scn, quiet=True)
+    res = run(scn) if run is not None else run_scenario(scn)
     wall = time.perf_counter() - t0
     m = recovery_metrics(res, actuation_time=actuation_time, final_window=final_window,
                          horizon=horizon)
@@ -272,9 +276,19 @@ def verify_events(text: str, *, actuation_time: float, origin: str = "optimized.
                         m["contact_impulse_horizon_Ns"])
 
 
+def run_scenario(scn):
+    """Co-simulate a parsed scenario here, quietly (the default of :func:`verify_events`)."""
+    from ..cosim.run import execute_scenario
+
+    return execute_scenario(scn, quiet=True)
+
+
 def verify_actuation(actuation: Actuation, scenario: ScenarioLike = "fig9", *,
-                     time: float | None = None, final_window: float = 0.05) -> Verification:
+                     time: float | None = None, final_window: float = 0.05,
+                     run=None) -> Verification:
     """Export ``actuation`` into ``scenario`` (:func:`actuation_scenario`) and co-simulate it.
+
+    ``run``: as for :func:`verify_events`.
 
     Example
     -------
@@ -291,7 +305,7 @@ def verify_actuation(actuation: Actuation, scenario: ScenarioLike = "fig9", *,
                 if any(k.endswith(("whirl_amplitude", "counter_force_amplitude"))
                        for k in ev.values))
     return verify_events(text, actuation_time=t_act, base_dir=scn.base_dir,
-                         final_window=final_window)
+                         final_window=final_window, run=run)
 
 
 # -----------------------------------------------------------------------------

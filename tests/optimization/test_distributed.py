@@ -1,0 +1,73 @@
+"""The multi-start and the verification on Dask workers: the same answer as serial."""
+
+import os
+
+import numpy as np
+import pytest
+
+from rotorcosim.cosim.sweep.ship import open_client
+from rotorcosim.optimization.actuation import ActuationOptions, optimize_actuation
+from rotorcosim.optimization.distributed import ClusterMap, ClusterRunner
+from rotorcosim.optimization.verify import (Actuation, fig9_actuation_problem,
+                                            verify_actuation)
+
+FAST = ActuationOptions(phase_starts=3, refinements=1)
+
+
+@pytest.fixture(scope="module")
+def client(tmp_path_factory):
+    # the workers' own cache: the FMUs of the verification must arrive by content
+    cache = str(tmp_path_factory.mktemp("worker-cache"))
+    with open_client(workers=2, env={"ROTORCOSIM_CACHE": cache}) as (c, _local):
+        yield c
+
+
+@pytest.fixture(scope="module")
+def ap():
+    return fig9_actuation_problem()
+
+
+def _same(a, b):
+    assert a.actuation == b.actuation and a.effort == b.effort
+    assert a.angles_rad == b.angles_rad
+    assert [(s.start, s.return_status, s.iterations, s.effort, s.actuation) for s in a.starts] \
+        == [(s.start, s.return_status, s.iterations, s.effort, s.actuation) for s in b.starts]
+
+
+def test_multistart_on_two_workers_equals_serial(ap, client):
+    serial = optimize_actuation(ap, actuators="both", options=FAST)
+    spread = optimize_actuation(ap, actuators="both", options=FAST,
+                                starts_map=ClusterMap(client))
+    _same(serial, spread)
+    assert len(serial.starts) > 2
+
+
+def test_the_starts_ran_on_both_workers(ap, client):
+    pids = ClusterMap(client)(_pid_after_solve, [ap] * 4)
+    assert len(set(pids)) == 2 and os.getpid() not in pids
+
+
+def _pid_after_solve(_ap):
+    import time
+
+    time.sleep(0.3)       # long enough that one worker cannot take all four
+    return os.getpid()
+
+
+def test_a_failing_start_raises_its_error(client):
+    with pytest.raises(ZeroDivisionError):
+        ClusterMap(client)(_divide, [1, 0])
+
+
+def _divide(x):
+    return 1 / x
+
+
+def test_verification_on_a_worker_equals_the_local_one(client):
+    act = Actuation(1e-4, 3.6651914291880923)
+    here = verify_actuation(act)
+    there = verify_actuation(act, run=ClusterRunner(client))
+    assert here.recovered and there.recovered
+    assert (here.last_contact_s, here.contact_impulse_Ns, here.peak_force_after_N) == \
+        (there.last_contact_s, there.contact_impulse_Ns, there.peak_force_after_N)
+    assert np.isfinite(there.contact_impulse_Ns)
