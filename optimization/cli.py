@@ -364,7 +364,7 @@ def main_optimize(args) -> int:
         path = out / ("optimization.json" if cmd == "trapped-mode" else "schedule.json")
         if cmd == "trapped-mode":
             out.mkdir(parents=True, exist_ok=True)
-            report = _trapped_mode(args, scn, verify=verify, out=out, limits=limits,
+            report = _trapped_mode(args, scn, verify=verify, out_dir=out, limits=limits,
                                    progress=say)
         else:
             from .schedule import ScheduleOptions

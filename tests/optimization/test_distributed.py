@@ -71,3 +71,30 @@ def test_verification_on_a_worker_equals_the_local_one(client):
     assert (here.last_contact_s, here.contact_impulse_Ns, here.peak_force_after_N) == \
         (there.last_contact_s, there.contact_impulse_Ns, there.peak_force_after_N)
     assert np.isfinite(there.contact_impulse_Ns)
+
+
+def _report(path):
+    import json
+
+    r = json.loads((path / "optimization.json").read_text())
+    v = {k: x for k, x in r["verification"].items() if k != "wall_time_s"}
+    starts = [{k: x for k, x in s.items() if k != "wall_time_s"} for s in r["optimizer"]["starts"]]
+    return r["actuation"], v, starts, (path / "optimized.toml").read_text()
+
+
+def test_command_with_a_scheduler_gives_the_serial_report(client, tmp_path):
+    from rotorcosim.studies.cli import main
+
+    serial, spread = tmp_path / "serial", tmp_path / "spread"
+    assert main(["optimize", "trapped-mode", "--quiet", "--out", str(serial)]) == 0
+    assert main(["optimize", "trapped-mode", "--quiet", "--out", str(spread),
+                 "--scheduler", client.scheduler.address]) == 0
+    assert _report(serial) == _report(spread)
+
+
+def test_bad_worker_count_exits_with_2(tmp_path, capsys):
+    from rotorcosim.studies.cli import main
+
+    assert main(["optimize", "trapped-mode", "--workers", "0", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "--workers" in err and "found 0" in err
