@@ -309,12 +309,16 @@ def _multistart(workers: int = 2, phase_starts=(6, 12)) -> dict:
                    "solve_median_s": statistics.median(solves),
                    "first_pass_solves_serial_s": sum(solves[:first]),
                    "serial_remainder_s": serial.wall_time_s - sum(solves[:first]),
+                   # Amdahl: the first pass split evenly, everything else as serial
+                   "speedup_bound": serial.wall_time_s / (serial.wall_time_s - sum(solves[:first])
+                                                          + sum(solves[:first]) / workers),
                    "identical_optimum": same, "effort": serial.effort,
                    "load_average": os.getloadavg()[0]}
             rows.append(row)
             print(f"  phase_starts {k:2d}: {first:3d} starts + {row['exchange_solves']} exchange "
                   f"solves; serial {row['serial_s']:6.2f} s, {workers} workers "
-                  f"{row['workers_s']:6.2f} s -> x{row['speedup']:.2f}; median solve "
+                  f"{row['workers_s']:6.2f} s -> x{row['speedup']:.2f} (bound x{row['speedup_bound']:.2f});"
+                  f" median solve "
                   f"{row['solve_median_s']:.3f} s; serial remainder "
                   f"{row['serial_remainder_s']:.2f} s; identical optimum {same} "
                   f"(load {row['load_average']:.2f})")
