@@ -401,18 +401,18 @@ def _trapped_mode(args, scn, **kw) -> dict[str, Any]:
         return trapped_mode_report(scn, **kw)
     if workers is not None and workers < 1:
         raise ComponentError(f"--workers: expected an integer >= 1, found {workers}")
+    from contextlib import ExitStack
+
     from ..cosim.sweep.ship import open_client
 
+    stack = ExitStack()
     try:
-        ctx = open_client(address, workers)
-        client, _local = ctx.__enter__()
+        client, _local = stack.enter_context(open_client(address, workers))
     except OSError as exc:
         raise ComponentError(f"--scheduler {address}: expected a reachable Dask scheduler, "
                              f"found none ({exc})") from None
-    try:
+    with stack:
         return trapped_mode_report(scn, client=client, **kw)
-    finally:
-        ctx.__exit__(None, None, None)
 
 
 def _limits(scn, max_whirl: float | None):
