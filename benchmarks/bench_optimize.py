@@ -31,7 +31,8 @@ pole circuit, active TDB), measured in one run:
 5. ``--multistart``: ``optimize_actuation`` (both actuators) serial and with the
    starts on 2 local Dask worker processes
    (:class:`rotorcosim.optimization.distributed.ClusterMap`), for
-   ``phase_starts`` 6 (the default, 18 starts) and 12 (72 starts): wall times,
+   ``phase_starts`` 6 (the default, 18 starts) and 12 (72 starts; ``--phase-starts``
+   chooses): wall times,
    speed-up, whether the optimum is identical, and what bounds the speed-up:
    the worker start-up, the round trip of an empty task, the median solve, and
    the serial remainder (the exchange passes, warm-started one after another,
@@ -117,11 +118,13 @@ def main() -> int:
     ap_.add_argument("--multistart", action="store_true",
                      help="also time the multi-start on 2 Dask workers against serial (part 5)")
     ap_.add_argument("--only-multistart", action="store_true", help="run part 5 alone")
+    ap_.add_argument("--phase-starts", default="6,12", metavar="K,K",
+                     help="part 5: ActuationOptions.phase_starts to time (default 6,12)")
     args = ap_.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     if args.only_multistart:
-        _write(out, {"multistart": _multistart()})
+        _write(out, {"multistart": _multistart(phase_starts=_ints(args.phase_starts))})
         return 0
     if args.only_commands:
         report = {"commands": _commands(out)}
@@ -212,7 +215,7 @@ def main() -> int:
     if args.commands:
         report["commands"] = _commands(out)
     if args.multistart:
-        report["multistart"] = _multistart()
+        report["multistart"] = _multistart(phase_starts=_ints(args.phase_starts))
     _write(out, report)
     return 0
 
@@ -266,6 +269,14 @@ def _commands(out: Path) -> list[dict]:
                   f"cpu {cpu:6.1f} s  optimizer {opt_s if opt_s is None else round(opt_s, 1)} s"
                   f"  recovered={row['recovered']}  (load {row['load_average']:.1f})")
     return rows
+
+
+def _ints(text: str) -> tuple[int, ...]:
+    try:
+        return tuple(int(v) for v in text.split(","))
+    except ValueError:
+        raise SystemExit(f"--phase-starts: expected integers separated by commas, found "
+                         f"{text!r}") from None
 
 
 def _noop(x):
