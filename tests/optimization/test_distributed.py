@@ -34,6 +34,7 @@ def _same(a, b):
         == [(s.start, s.return_status, s.iterations, s.effort, s.actuation) for s in b.starts]
 
 
+@pytest.mark.slow
 def test_multistart_on_two_workers_equals_serial(ap, client):
     serial = optimize_actuation(ap, actuators="both", options=FAST)
     spread = optimize_actuation(ap, actuators="both", options=FAST,
@@ -82,6 +83,7 @@ def _report(path):
     return r["actuation"], v, starts, (path / "optimized.toml").read_text()
 
 
+@pytest.mark.slow
 def test_command_with_a_scheduler_gives_the_serial_report(client, tmp_path):
     from rotorcosim.studies.cli import main
 

@@ -45,6 +45,7 @@ def test_orbit_error_below_one_percent_of_the_clearance_at_the_default_step(erro
     assert errors[0] < 0.01
 
 
+@pytest.mark.slow
 def test_orbit_error_is_second_order_in_the_step(errors):
     slope = np.polyfit(np.log(STEPS), np.log(errors), 1)[0]
     assert 1.8 < slope < 2.2, (slope, errors)

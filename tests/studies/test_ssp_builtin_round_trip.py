@@ -24,14 +24,18 @@ from rotorcosim.cosim.run import run_scenario
 from rotorcosim.cosim.scenario import parse_scenario
 from rotorcosim.studies.cli import main
 
-BUILTINS = ["jeffcott", "fig9", "fig9_antiphase", "thermal_short", "thermal_spiral", "drop",
-            "drop_backward"]
+BUILTINS = ["jeffcott", "fig9", "fig9_antiphase", "thermal_short",
+            # the long ones (the drop machine runs 0.6 s at 1 us) only in the full suite
+            pytest.param("thermal_spiral", marks=pytest.mark.slow),
+            pytest.param("drop", marks=pytest.mark.slow),
+            pytest.param("drop_backward", marks=pytest.mark.slow)]
 #: summary entries that describe the run rather than its results
 VOLATILE = {"origin", "wall_time_s", "us_per_step", "manifest", "scenario_origin"}
 
 
 def test_every_builtin_scenario_is_covered():
-    assert sorted(BUILTINS) == builtin_scenarios()
+    names = [b if isinstance(b, str) else b.values[0] for b in BUILTINS]
+    assert sorted(names) == builtin_scenarios()
 
 
 def figures(summary: dict) -> dict:
