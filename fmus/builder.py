@@ -31,7 +31,7 @@ from typing import Literal
 
 from ..models.component import Component
 
-from .cache import cache_dir
+from .cache import build_lock, cache_dir
 from .codegen import Method, generate, model_identifier
 from .model_description import model_description_xml
 from .model_description3 import build_description_xml, model_description_xml3
@@ -198,7 +198,10 @@ def build_fmu(
     cached = cache_dir() / "fmus" / key[:20] / f"{mid}.fmu"
     hit = use_cache and cached.exists()
     if not hit:
-        _compile_and_zip(component, cached, mid, code, md, wrapper, headers, cc, flavour)
+        with build_lock(cached):
+            hit = use_cache and cached.exists()  # built meanwhile by another process
+            if not hit:
+                _compile_and_zip(component, cached, mid, code, md, wrapper, headers, cc, flavour)
     result = cached
     if out_dir is not None:
         out = Path(out_dir)

@@ -36,11 +36,12 @@ import os
 import shutil
 import sys
 import tempfile
+from contextlib import contextmanager
 from importlib.util import find_spec
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Iterator, Mapping
 
-__all__ = ["cache_dir", "builtin_key", "lookup", "record", "source_digest"]
+__all__ = ["cache_dir", "builtin_key", "build_lock", "lookup", "record", "source_digest"]
 
 #: packages whose files determine a builtin FMU
 SOURCE_PACKAGES = ("rotorcosim.models", "rotorcosim.fmus")
@@ -170,3 +171,27 @@ def record(key: str, fmu: Path) -> None:
     with os.fdopen(fd, "w") as fh:
         json.dump({"key": key, "fmu": rel}, fh)
     os.replace(tmp, index)
+
+
+@contextmanager
+def build_lock(target: Path) -> Iterator[None]:
+    """Hold an exclusive lock on ``target`` (a cache entry) while it is built.
+
+    Processes that build the same entry at once (sweep workers, parallel test
+    workers sharing one cache) then compile it once: the second waits, and finds
+    the entry when it gets the lock. The lock is an advisory ``flock`` on
+    ``target.lock``; where ``fcntl`` does not exist the block runs unlocked, which
+    is still correct because every entry is written atomically.
+    """
+    try:
+        import fcntl
+    except ImportError:  # not POSIX
+        yield
+        return
+    target.parent.mkdir(parents=True, exist_ok=True)
+    with open(target.with_name(target.name + ".lock"), "a") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)

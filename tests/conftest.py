@@ -1,4 +1,4 @@
-"""Shared fixtures. FMUs are built into a per-session cache so every run builds for real."""
+"""Shared fixtures. FMUs are built into a fresh cache per test run so every run builds for real."""
 
 from __future__ import annotations
 
@@ -13,7 +13,24 @@ import pytest
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-_CACHE = Path(tempfile.mkdtemp(prefix="rotorcosim-test-cache-"))
+
+
+def _session_cache() -> Path:
+    """A fresh FMU cache for this test run, shared by its pytest-xdist workers.
+
+    The workers of one run see the same ``PYTEST_XDIST_TESTRUNUID``, so they
+    reuse each other's builds (cache writes are atomic: temporary file, then
+    rename); a run without xdist gets a folder of its own.
+    """
+    run_id = os.environ.get("PYTEST_XDIST_TESTRUNUID")
+    if not run_id:
+        return Path(tempfile.mkdtemp(prefix="rotorcosim-test-cache-"))
+    path = Path(tempfile.gettempdir()) / f"rotorcosim-test-cache-{run_id}"
+    path.mkdir(exist_ok=True)
+    return path
+
+
+_CACHE = _session_cache()
 os.environ["ROTORCOSIM_CACHE"] = str(_CACHE)
 os.environ.setdefault("MPLBACKEND", "Agg")
 

@@ -84,6 +84,7 @@ def library_path(*, rebuild: bool = False) -> Path:
     '.so'
     """
     from ...fmus import cache_dir
+    from ...fmus.cache import build_lock
 
     cc = _compiler()
     hdr = _fmi_header_dir()
@@ -97,7 +98,14 @@ def library_path(*, rebuild: bool = False) -> Path:
     target = cache_dir() / "fastloop" / key / "fastloop.so"
     if target.exists() and not rebuild:
         return target
-    target.parent.mkdir(parents=True, exist_ok=True)
+    with build_lock(target):
+        if target.exists() and not rebuild:  # built meanwhile by another process
+            return target
+        _compile_library(cc, hdr, target)
+    return target
+
+
+def _compile_library(cc: str, hdr: Path, target: Path) -> None:
     fd, tmp = tempfile.mkstemp(dir=target.parent, prefix="fastloop.", suffix=".so.tmp")
     os.close(fd)
     cmd = [cc, *_CFLAGS, "-I", str(_C_DIR), "-I", str(hdr), "-o", tmp,
@@ -110,7 +118,6 @@ def library_path(*, rebuild: bool = False) -> Path:
         os.replace(tmp, target)
     finally:
         Path(tmp).unlink(missing_ok=True)
-    return target
 
 
 def load_library() -> ctypes.CDLL:
