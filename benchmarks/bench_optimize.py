@@ -279,6 +279,13 @@ def _ints(text: str) -> tuple[int, ...]:
                          f"{text!r}") from None
 
 
+def _cold_caches() -> None:
+    """Forget the bounce orbits found so far (in this process), so no run reuses another's."""
+    from rotorcosim.optimization.actuation_balance import _bounce_names
+
+    _bounce_names.cache_clear()
+
+
 def _noop(x):
     return x
 
@@ -307,7 +314,10 @@ def _multistart(workers: int = 2, phase_starts=(6, 12)) -> dict:
         rows = []
         for k in phase_starts:
             opt = ActuationOptions(phase_starts=k)
+            _cold_caches()
             serial = optimize_actuation(ap, actuators="both", options=opt)
+            _cold_caches()
+            client.run(_cold_caches)
             spread = optimize_actuation(ap, actuators="both", options=opt, starts_map=cmap)
             first = k * len(range(0, k, 2))              # starts of the first pass
             solves = [s.wall_time_s for s in serial.starts]

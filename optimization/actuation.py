@@ -416,9 +416,10 @@ def optimize_actuation(ap: ActuationProblem, *, actuators: Actuators = "tdb",
         :func:`solve_start` in the order of ``tasks`` (default: the builtin
         ``map``, one after another here;
         :class:`~rotorcosim.optimization.distributed.ClusterMap` spreads them
-        over Dask workers). The exchange passes are warm-started from the best
-        point of the previous one and stay here. The same tasks give the same
-        results wherever they are solved.
+        over Dask workers); the same map evaluates the independent grid points
+        of :func:`~.actuation_balance.bounce_threshold`. The exchange passes are
+        warm-started from the best point of the previous one and stay here. The
+        same tasks give the same results wherever they are solved.
 
     Returns
     -------
@@ -442,7 +443,8 @@ def optimize_actuation(ap: ActuationProblem, *, actuators: Actuators = "tdb",
     t_all = time.perf_counter()
     p = ap.problem
     eps_max, f_max = ap.max_whirl_amplitude, ap.max_counter_force
-    u_bounce = bounce_threshold(p) if ap.problem.mu > 0 else math.inf
+    u_bounce = (bounce_threshold(p, grid_map=starts_map or map) if ap.problem.mu > 0
+                else math.inf)
     angles = np.linspace(0.0, 2 * math.pi, int(options.angles), endpoint=False)
     starts = _start_points(ap, actuators, options)
     stats: list[StartStatistics] = []

@@ -535,12 +535,22 @@ def _trapped_bounce(ap: ActuationProblem, u_eff: float) -> tuple[str, ...]:
     return _bounce_names(p, e_eff)
 
 
-def bounce_threshold(problem: ContactProblem, *, points: int = 8, bisections: int = 8) -> float:
+def _has_trapped_bounce(args: tuple[ContactProblem, float]) -> bool:
+    """Whether the impulsive model at effective eccentricity ``e`` traps a bounce orbit."""
+    problem, e = args
+    return bool(_bounce_names(problem, e))
+
+
+def bounce_threshold(problem: ContactProblem, *, points: int = 8, bisections: int = 8,
+                     grid_map=map) -> float:
     """Least effective unbalance (N) at which the impulsive model has a trapped bounce orbit.
 
     ``inf`` if none up to the problem's own unbalance force. The impulsive model
     (:mod:`.bounce_modes`) with a TDB moving on a synchronous circle is the
     fixed-TDB model with the effective unbalance, so this one number decides.
+    The ``points`` of the first grid are independent: ``grid_map(fn, args)``
+    (the builtin ``map`` by default, or a map over Dask workers) evaluates them
+    and returns the answers in order; the bisection that follows runs here.
 
     Example
     -------
@@ -553,7 +563,8 @@ def bounce_threshold(problem: ContactProblem, *, points: int = 8, bisections: in
     u0 = problem.unbalance_force
     k = problem.m_r * problem.speed**2
     grid = np.linspace(u0 / points, u0, points)
-    hit = [bool(_bounce_names(problem, float(f"{u / k:.12g}"))) for u in grid]
+    hit = [bool(h) for h in grid_map(_has_trapped_bounce,
+                                     [(problem, float(f"{u / k:.12g}")) for u in grid])]
     if not any(hit):
         return math.inf
     j = hit.index(True)

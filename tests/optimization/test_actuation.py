@@ -197,6 +197,25 @@ def test_bounce_orbits_constrain_the_effective_unbalance():
     assert r.assessment.trapped_bounce == () and r.assessment.recovers
 
 
+def test_bounce_threshold_grid_runs_through_the_given_map():
+    """The first grid's points go through ``grid_map`` (as on Dask workers); same threshold."""
+    from rotorcosim.optimization.actuation_balance import _bounce_names
+
+    problem = table1_problem(mu=0.2)
+    calls = []
+
+    def recording_map(fn, args):
+        args = list(args)
+        calls.append(len(args))
+        return [fn(a) for a in args]
+
+    plain = bounce_threshold(problem, points=3, bisections=2)
+    _bounce_names.cache_clear()
+    mapped = bounce_threshold(problem, points=3, bisections=2, grid_map=recording_map)
+    assert calls == [3]
+    assert mapped == plain and 0.0 < mapped < problem.unbalance_force
+
+
 def test_balance_function_units(paper):
     f = rub_balance_function(paper)
     out = f(0.3, 2.0, [1e-5, 0.0, 0.0, 0.0])
