@@ -25,14 +25,12 @@ Example
 from __future__ import annotations
 
 import ctypes
-import shutil
-import tempfile
 from functools import partial
 from pathlib import Path
 from typing import Mapping
 
 from .model_info import ModelInfo, read_model_info
-from .slaves import DISCARD, ERROR, Slave, SlaveError, _ENV_IDS, real_array, vr_array
+from .slaves import _LOG_ROUTES, ERROR, LibrarySlave, SlaveError, real_array, vr_array
 
 __all__ = ["Fmu3Slave", "SETTABLE_TYPES"]
 
@@ -46,8 +44,6 @@ SETTABLE_TYPES = {
 }
 _SETTER = {"Real": "fmi3SetFloat64", "Enumeration": "fmi3SetInt64"}
 
-_ROUTES: dict[int, "Fmu3Slave"] = {}
-
 
 class _ShimContext(ctypes.Structure):
     """``rc3_ctx`` of ``cosim/engine/c/fmi3_shim.c``."""
@@ -59,7 +55,7 @@ class _ShimContext(ctypes.Structure):
 
 
 def _route_log(env, status, category, message):
-    slave = _ROUTES.get(int(env or 0))
+    slave = _LOG_ROUTES.get(int(env or 0))
     if slave is not None:
         slave.log(int(status), category.decode("utf-8", "replace") if category else "",
                   message.decode("utf-8", "replace") if message else "")
@@ -74,7 +70,7 @@ def _logger():
 _LOGGER = None
 
 
-class Fmu3Slave(Slave):
+class Fmu3Slave(LibrarySlave):
     """An FMI 3.0 Co-Simulation FMU instance driven through its shared library.
 
     Parameters
@@ -89,21 +85,12 @@ class Fmu3Slave(Slave):
         Ask the FMU for debug logging (``loggingOn``).
     """
 
+    _FMI = "3"
+
     def __init__(self, path: str | Path, name: str, *, info: ModelInfo | None = None,
                  logging_on: bool = False):
-        info = info if info is not None else read_model_info(path)
-        super().__init__(name, info)
-        if not info.fmi_version.startswith("3."):
-            raise ValueError(f"{path}: FMI {info.fmi_version}: expected an FMI 3.0 "
-                             "Co-Simulation FMU")
-        self.path = Path(path)
-        self.logging_on = bool(logging_on)
-        self._unzip: str | None = None
-        self._fmu = None
-        self._c = None
-        self._env = 0
+        super().__init__(path, name, info=info, logging_on=logging_on)
         self._times = (0.0, None)
-        self._state = "created"
         # doStep's output arguments, allocated once
         self._flags = [ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool()]
         self._last = ctypes.c_double()
@@ -116,48 +103,20 @@ class Fmu3Slave(Slave):
     # lifecycle -----------------------------------------------------------
     def instantiate(self) -> None:
         global _LOGGER
-        from fmpy import extract
         from fmpy.fmi3 import FMU3Slave, fmi3IntermediateUpdateCallback
 
-        self._unzip = tempfile.mkdtemp(prefix=f"rotorcosim_{self.name}_")
-        try:
-            extract(str(self.path), unzipdir=self._unzip)
-            self._fmu = FMU3Slave(guid=self.info.guid, unzipDirectory=self._unzip,
-                                  modelIdentifier=self.info.model_identifier,
-                                  instanceName=self.name)
-        except Exception as exc:
-            shutil.rmtree(self._unzip, ignore_errors=True)
-            self._unzip = None
-            raise SlaveError(self.name, "fmi3InstantiateCoSimulation", ERROR,
-                             message=f"{self.path}: cannot load the FMU ({exc})") from None
+        self._load(FMU3Slave, "fmi3InstantiateCoSimulation")
         if _LOGGER is None:
             _LOGGER = _logger()
-        self._env = next(_ENV_IDS)
-        _ROUTES[self._env] = self
         resource = str(Path(self._unzip, "resources")) + "/"
         self._intermediate = fmi3IntermediateUpdateCallback()
         self._c = self._fmu.fmi3InstantiateCoSimulation(
             self.name.encode(), self.info.guid.encode(), resource.encode(),
             False, self.logging_on, False, False, (ctypes.c_uint * 0)(), 0,
             ctypes.c_void_p(self._env), _LOGGER, self._intermediate)
-        if not self._c:
-            msg = self.last_message()
-            self._release_library()
-            raise SlaveError(self.name, "fmi3InstantiateCoSimulation", ERROR,
-                             message=msg or f"{self.path}: fmi3InstantiateCoSimulation "
-                                            "returned NULL")
-        self._f = {n: getattr(self._fmu.dll, n) for n in (
-            "fmi3SetFloat64", "fmi3GetFloat64", "fmi3DoStep", "fmi3GetFMUState",
-            "fmi3SetFMUState", "fmi3FreeFMUState")}
-        self._state = "instantiated"
-
-    def _call(self, fname: str, *args, time: float | None = None) -> int:
-        status = int(getattr(self._fmu.dll, fname)(self._c, *args))
-        if status >= DISCARD:
-            if status >= ERROR:
-                self._state = "error" if status == ERROR else "fatal"
-            raise SlaveError(self.name, fname, status, time, self.last_message())
-        return status
+        self._instantiated("fmi3InstantiateCoSimulation")
+        self._bind("fmi3SetFloat64", "fmi3GetFloat64", "fmi3DoStep", "fmi3GetFMUState",
+                   "fmi3SetFMUState", "fmi3FreeFMUState")
 
     def setup_experiment(self, start_time: float, stop_time: float | None) -> None:
         self._times = (float(start_time), stop_time)  # FMI 3.0: given when initializing
@@ -167,40 +126,6 @@ class Fmu3Slave(Slave):
         self._call("fmi3EnterInitializationMode", False, ctypes.c_double(0.0),
                    ctypes.c_double(start), stop is not None,
                    ctypes.c_double(0.0 if stop is None else float(stop)))
-
-    def exit_initialization_mode(self) -> None:
-        self._call("fmi3ExitInitializationMode")
-        self._state = "stepping"
-
-    def terminate(self) -> None:
-        if self._state in ("stepping", "instantiated"):
-            self._state = "terminated"
-            self._call("fmi3Terminate")
-
-    def free(self) -> None:
-        """Free the instance (skipped after fmi3Fatal) and the unzipped files."""
-        if self._c and self._state != "fatal":
-            self._fmu.dll.fmi3FreeInstance(self._c)
-        self._c = None
-        self._release_library()
-        self._state = "freed"
-
-    def _release_library(self) -> None:
-        _ROUTES.pop(self._env, None)
-        if self._fmu is not None:
-            try:
-                self._fmu.freeLibrary()
-            except Exception:  # pragma: no cover - platform specific
-                pass
-            self._fmu = None
-        if self._unzip:
-            shutil.rmtree(self._unzip, ignore_errors=True)
-            self._unzip = None
-
-    def mark_failed(self, status: int) -> None:
-        super().mark_failed(status)
-        if status >= ERROR:
-            self._state = "error" if status == ERROR else "fatal"
 
     # typed setters (parameters, start values) ---------------------------
     def set_values(self, values: Mapping[str, float]) -> None:

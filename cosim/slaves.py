@@ -43,7 +43,7 @@ from typing import Callable, Literal, Mapping, Sequence
 
 __all__ = [
     "OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING", "STATUS_NAMES",
-    "VariableInfo", "ModelInfo", "SlaveError", "Slave", "FmuSlave",
+    "VariableInfo", "ModelInfo", "SlaveError", "Slave", "LibrarySlave", "FmuSlave",
     "read_model_info", "file_sha256", "real_array", "vr_array",
 ]
 
@@ -247,11 +247,11 @@ class Slave(ABC):
 # FMI 2.0 Co-Simulation FMUs through fmpy
 
 
-_LOG_ROUTES: dict[int, "FmuSlave"] = {}
+_LOG_ROUTES: dict[int, "LibrarySlave"] = {}
 _ENV_IDS = itertools.count(1)
 
 
-def _make_callbacks():
+def _make_callbacks(env: int):
     """One callbacks struct per instance; messages are routed by componentEnvironment."""
     from fmpy import calloc, free
     from fmpy.fmi2 import (
@@ -264,7 +264,6 @@ def _make_callbacks():
     cb.logger = _LOGGER
     cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
     cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-    env = next(_ENV_IDS)
     cb.componentEnvironment = env
     try:
         from fmpy.logging import addLoggerProxy  # formats the variadic arguments
@@ -272,7 +271,7 @@ def _make_callbacks():
         addLoggerProxy(ctypes.byref(cb))
     except Exception:  # pragma: no cover - proxy library missing on the platform
         pass
-    return cb, env
+    return cb
 
 
 def _route_log(env, instance_name, status, category, message):
@@ -296,36 +295,25 @@ def _logger_type():
 _LOGGER = _logger_type()
 
 
-class FmuSlave(Slave):
-    """An FMI 2.0 Co-Simulation FMU instance driven through its shared library.
+class LibrarySlave(Slave):
+    """What FMI 2.0 and 3.0 FMU slaves share: loading the library, calls, their end of life.
 
-    Parameters
-    ----------
-    path:
-        The ``.fmu`` file.
-    name:
-        Instance name (the component name in the system).
-    info:
-        Its :class:`ModelInfo`; read from ``path`` when not given.
-    logging_on:
-        Ask the FMU for debug logging (``loggingOn``).
-
-    Example
-    -------
-    >>> import os
-    >>> from rotorcosim.cosim.slaves import FmuSlave
-    >>> # FmuSlave("model.fmu", "rotor") for any FMI 2.0 CS FMU
+    A subclass names its FMI generation (``_FMI``: ``"2"`` or ``"3"``) and its
+    fmpy class, and instantiates the FMU in :meth:`instantiate` after
+    :meth:`_load`. Calls go through :meth:`_call`, which raises
+    :class:`SlaveError` with the FMU's last message on ``Discard`` or worse;
+    ``fmiXFreeInstance`` is skipped after ``Fatal``, as FMI requires.
     """
+
+    _FMI = "2"
 
     def __init__(self, path: str | Path, name: str, *, info: ModelInfo | None = None,
                  logging_on: bool = False):
         info = info if info is not None else read_model_info(path)
         super().__init__(name, info)
-        if not info.fmi_version.startswith("2."):
-            raise ValueError(
-                f"{path}: FMI {info.fmi_version} FMUs are not supported; expected FMI 2.0 "
-                "Co-Simulation"
-            )
+        if not info.fmi_version.startswith(f"{self._FMI}."):
+            raise ValueError(f"{path}: FMI {info.fmi_version}: expected an FMI {self._FMI}.0 "
+                             "Co-Simulation FMU")
         self.path = Path(path)
         self.logging_on = bool(logging_on)
         self._unzip: str | None = None
@@ -333,71 +321,63 @@ class FmuSlave(Slave):
         self._c = None
         self._f: dict = {}
         self._env = 0
-        self._callbacks = None
         self._state = "created"
 
-    # lifecycle -----------------------------------------------------------
-    def instantiate(self) -> None:
+    def _load(self, fmu_class, instantiate_name: str) -> None:
+        """Unzip the FMU and load its library with fmpy's ``fmu_class``."""
         from fmpy import extract
-        from fmpy.fmi2 import FMU2Slave
 
         self._unzip = tempfile.mkdtemp(prefix=f"rotorcosim_{self.name}_")
         try:
             extract(str(self.path), unzipdir=self._unzip)
-            self._fmu = FMU2Slave(guid=self.info.guid, unzipDirectory=self._unzip,
+            self._fmu = fmu_class(guid=self.info.guid, unzipDirectory=self._unzip,
                                   modelIdentifier=self.info.model_identifier,
                                   instanceName=self.name)
         except Exception as exc:
             shutil.rmtree(self._unzip, ignore_errors=True)
             self._unzip = None
-            raise SlaveError(self.name, "fmi2Instantiate", ERROR,
+            raise SlaveError(self.name, instantiate_name, ERROR,
                              message=f"{self.path}: cannot load the FMU ({exc})") from None
-        self._callbacks, self._env = _make_callbacks()
+        self._env = next(_ENV_IDS)
         _LOG_ROUTES[self._env] = self
+
+    def _bind(self, *names: str) -> None:
         dll = self._fmu.dll
-        self._f = {n: getattr(dll, n) for n in (
-            "fmi2SetReal", "fmi2GetReal", "fmi2DoStep", "fmi2SetInteger", "fmi2SetBoolean", "fmi2SetupExperiment",
-            "fmi2EnterInitializationMode", "fmi2ExitInitializationMode", "fmi2Terminate",
-            "fmi2FreeInstance", "fmi2GetFMUstate", "fmi2SetFMUstate", "fmi2FreeFMUstate")}
-        resource = Path(self._unzip, "resources").as_uri()
-        self._c = self._fmu.fmi2Instantiate(
-            self.name.encode(), 1, self.info.guid.encode(), resource.encode(),
-            ctypes.byref(self._callbacks), 0, 1 if self.logging_on else 0)
+        self._f.update({n: getattr(dll, n) for n in names})
+
+    def _instantiated(self, function: str) -> None:
+        """Check the instance ``function`` returned; release the library if it is NULL."""
         if not self._c:
             msg = self.last_message()
             self._release_library()
-            raise SlaveError(self.name, "fmi2Instantiate", ERROR,
-                             message=msg or f"{self.path}: fmi2Instantiate returned NULL")
+            raise SlaveError(self.name, function, ERROR,
+                             message=msg or f"{self.path}: {function} returned NULL")
         self._state = "instantiated"
 
     def _call(self, fname: str, *args, time: float | None = None) -> int:
-        status = int(self._f[fname](self._c, *args))
+        fn = self._f.get(fname)
+        if fn is None:
+            fn = self._f[fname] = getattr(self._fmu.dll, fname)
+        status = int(fn(self._c, *args))
         if status >= DISCARD:
             if status >= ERROR:
                 self._state = "error" if status == ERROR else "fatal"
             raise SlaveError(self.name, fname, status, time, self.last_message())
         return status
 
-    def setup_experiment(self, start_time: float, stop_time: float | None) -> None:
-        self._call("fmi2SetupExperiment", 0, 0.0, float(start_time),
-                   0 if stop_time is None else 1, 0.0 if stop_time is None else float(stop_time))
-
-    def enter_initialization_mode(self) -> None:
-        self._call("fmi2EnterInitializationMode")
-
     def exit_initialization_mode(self) -> None:
-        self._call("fmi2ExitInitializationMode")
+        self._call(f"fmi{self._FMI}ExitInitializationMode")
         self._state = "stepping"
 
     def terminate(self) -> None:
         if self._state in ("stepping", "instantiated"):
             self._state = "terminated"
-            self._call("fmi2Terminate")
+            self._call(f"fmi{self._FMI}Terminate")
 
     def free(self) -> None:
-        """Free the instance (skipped after fmi2Fatal, as FMI requires) and the files."""
+        """Free the instance (skipped after Fatal, as FMI requires) and the files."""
         if self._c and self._state != "fatal":
-            self._f["fmi2FreeInstance"](self._c)
+            getattr(self._fmu.dll, f"fmi{self._FMI}FreeInstance")(self._c)
         self._c = None
         self._release_library()
         self._state = "freed"
@@ -418,6 +398,58 @@ class FmuSlave(Slave):
         super().mark_failed(status)
         if status >= ERROR:
             self._state = "error" if status == ERROR else "fatal"
+
+
+class FmuSlave(LibrarySlave):
+    """An FMI 2.0 Co-Simulation FMU instance driven through its shared library.
+
+    Parameters
+    ----------
+    path:
+        The ``.fmu`` file.
+    name:
+        Instance name (the component name in the system).
+    info:
+        Its :class:`ModelInfo`; read from ``path`` when not given.
+    logging_on:
+        Ask the FMU for debug logging (``loggingOn``).
+
+    Example
+    -------
+    >>> import os
+    >>> from rotorcosim.cosim.slaves import FmuSlave
+    >>> # FmuSlave("model.fmu", "rotor") for any FMI 2.0 CS FMU
+    """
+
+    _FMI = "2"
+
+    def __init__(self, path: str | Path, name: str, *, info: ModelInfo | None = None,
+                 logging_on: bool = False):
+        super().__init__(path, name, info=info, logging_on=logging_on)
+        self._callbacks = None
+
+    # lifecycle -----------------------------------------------------------
+    def instantiate(self) -> None:
+        from fmpy.fmi2 import FMU2Slave
+
+        self._load(FMU2Slave, "fmi2Instantiate")
+        self._callbacks = _make_callbacks(self._env)
+        self._bind("fmi2SetReal", "fmi2GetReal", "fmi2DoStep", "fmi2SetInteger",
+                   "fmi2SetBoolean", "fmi2SetupExperiment", "fmi2EnterInitializationMode",
+                   "fmi2ExitInitializationMode", "fmi2Terminate", "fmi2FreeInstance",
+                   "fmi2GetFMUstate", "fmi2SetFMUstate", "fmi2FreeFMUstate")
+        resource = Path(self._unzip, "resources").as_uri()
+        self._c = self._fmu.fmi2Instantiate(
+            self.name.encode(), 1, self.info.guid.encode(), resource.encode(),
+            ctypes.byref(self._callbacks), 0, 1 if self.logging_on else 0)
+        self._instantiated("fmi2Instantiate")
+
+    def setup_experiment(self, start_time: float, stop_time: float | None) -> None:
+        self._call("fmi2SetupExperiment", 0, 0.0, float(start_time),
+                   0 if stop_time is None else 1, 0.0 if stop_time is None else float(stop_time))
+
+    def enter_initialization_mode(self) -> None:
+        self._call("fmi2EnterInitializationMode")
 
     def set_integer(self, vrs, values) -> None:
         if vrs:
