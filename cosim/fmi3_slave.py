@@ -86,6 +86,7 @@ class Fmu3Slave(LibrarySlave):
     """
 
     _FMI = "3"
+    _STATE = "FMUState"
 
     def __init__(self, path: str | Path, name: str, *, info: ModelInfo | None = None,
                  logging_on: bool = False):
@@ -219,20 +220,3 @@ class Fmu3Slave(LibrarySlave):
                                         addr[1], addr[2],
                                         addr[3] if self.can_interpolate_inputs else 0,
                                         owner=self)
-
-    # FMU state -----------------------------------------------------------
-    def get_state(self):
-        if not self.info.can_get_and_set_state:
-            return super().get_state()
-        state = ctypes.c_void_p()
-        self._call("fmi3GetFMUState", ctypes.byref(state))
-        return state
-
-    def set_state(self, state) -> None:
-        if not self.info.can_get_and_set_state:
-            return super().set_state(state)
-        self._call("fmi3SetFMUState", state)
-
-    def free_state(self, state) -> None:
-        if self.info.can_get_and_set_state and self._c:
-            self._call("fmi3FreeFMUState", ctypes.byref(state))

@@ -306,6 +306,7 @@ class LibrarySlave(Slave):
     """
 
     _FMI = "2"
+    _STATE = "FMUstate"  # the spelling of fmi2GetFMUstate
 
     def __init__(self, path: str | Path, name: str, *, info: ModelInfo | None = None,
                  logging_on: bool = False):
@@ -398,6 +399,23 @@ class LibrarySlave(Slave):
         super().mark_failed(status)
         if status >= ERROR:
             self._state = "error" if status == ERROR else "fatal"
+
+    # FMU state (``fmi2GetFMUstate``, ``fmi3GetFMUState``, ...) ------------
+    def get_state(self):
+        if not self.info.can_get_and_set_state:
+            return super().get_state()
+        state = ctypes.c_void_p()
+        self._call(f"fmi{self._FMI}Get{self._STATE}", ctypes.byref(state))
+        return state
+
+    def set_state(self, state) -> None:
+        if not self.info.can_get_and_set_state:
+            return super().set_state(state)
+        self._call(f"fmi{self._FMI}Set{self._STATE}", state)
+
+    def free_state(self, state) -> None:
+        if self.info.can_get_and_set_state and self._c:
+            self._call(f"fmi{self._FMI}Free{self._STATE}", ctypes.byref(state))
 
 
 class FmuSlave(LibrarySlave):
@@ -516,20 +534,3 @@ class FmuSlave(LibrarySlave):
 
     def stepper(self):
         return partial(self._f["fmi2DoStep"], self._c)
-
-    # FMU state -----------------------------------------------------------
-    def get_state(self):
-        if not self.info.can_get_and_set_state:
-            return super().get_state()
-        state = ctypes.c_void_p()
-        self._call("fmi2GetFMUstate", ctypes.byref(state))
-        return state
-
-    def set_state(self, state) -> None:
-        if not self.info.can_get_and_set_state:
-            return super().set_state(state)
-        self._call("fmi2SetFMUstate", state)
-
-    def free_state(self, state) -> None:
-        if self.info.can_get_and_set_state and self._c:
-            self._call("fmi2FreeFMUstate", ctypes.byref(state))
