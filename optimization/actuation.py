@@ -367,7 +367,7 @@ class StartTask:
     u_bounce: float
     weights: tuple[float, float]
     ipopt: tuple[tuple[str, Any], ...]
-    z0: np.ndarray
+    x0: np.ndarray  # the start's scaled actuation; the rest of the point is made where it is solved
 
 
 # (token, angles, ...) -> (solver, bounds) of the latest passes solved in this process
@@ -387,11 +387,24 @@ def _solver(task: StartTask):
     return hit
 
 
+def _scaled_actuation(ap: ActuationProblem, x: np.ndarray) -> Actuation:
+    return Actuation.from_vector(np.concatenate([x[:2] * ap.max_whirl_amplitude,
+                                                 x[2:4] * ap.max_counter_force]))
+
+
+def _initial_point(task: StartTask) -> np.ndarray:
+    """The NLP start of ``task``: its actuation, the penetration guess, orbit A there."""
+    ap = task.problem
+    wA0 = contact_free_orbit(ap, _scaled_actuation(ap, task.x0)) / ap.problem.c_rb
+    return np.concatenate([task.x0, np.full(len(task.angles), _s_start(ap)),
+                           [wA0.real, wA0.imag]])
+
+
 def solve_start(task: StartTask) -> tuple[np.ndarray, float, str, bool, int, float]:
     """Solve one start: ``(z, effort, return_status, success, iterations, wall_time_s)``."""
     solver, lbx, ubx, lbg, ubg = _solver(task)
     t0 = time.perf_counter()
-    sol = solver(x0=task.z0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+    sol = solver(x0=_initial_point(task), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
     st = solver.stats()
     return (np.asarray(sol["x"]).reshape(-1), float(sol["f"]), str(st["return_status"]),
             bool(st["success"]), int(st["iter_count"]), time.perf_counter() - t0)
@@ -454,24 +467,16 @@ def optimize_actuation(ap: ActuationProblem, *, actuators: Actuators = "tdb",
              "ipopt.constr_viol_tol": 1e-9}
     token = uuid.uuid4().hex   # names this problem in the solver cache of each process
     for _pass in range(int(options.refinements) + 1):
-        M = len(angles)
         seeds = starts if best is None else [best[0][:4]]  # exchange passes: warm start
-        tasks = []
-        for x0 in seeds:
-            act0 = Actuation.from_vector(np.concatenate([x0[:2] * eps_max, x0[2:] * f_max]))
-            wA0 = contact_free_orbit(ap, act0) / p.c_rb
-            z0 = np.concatenate([x0, np.full(M, _s_start(ap)), [wA0.real, wA0.imag]])
-            tasks.append(StartTask(token, ap, actuators, tuple(angles), u_bounce,
-                                   tuple(options.weights), tuple(ipopt.items()), z0))
+        tasks = [StartTask(token, ap, actuators, tuple(angles), u_bounce, tuple(options.weights),
+                           tuple(ipopt.items()), x0) for x0 in seeds]
         # the first pass's starts are independent: the one place a map can spread them
         mapper = starts_map if (starts_map is not None and len(tasks) > 1) else map
         results = []
         for task, out in zip(tasks, mapper(solve_start, tasks)):
             z, f, status, ok, iters, wall = out
-            act0 = Actuation.from_vector(np.concatenate([task.z0[:2] * eps_max,
-                                                         task.z0[2:4] * f_max]))
-            act = Actuation.from_vector(np.concatenate([z[:2] * eps_max, z[2:4] * f_max])).clipped(
-                eps_max, f_max) if ok else None
+            act0 = _scaled_actuation(ap, task.x0)
+            act = _scaled_actuation(ap, z).clipped(eps_max, f_max) if ok else None
             stats.append(StartStatistics(act0, status, ok, iters, wall, f, act))
             if ok:
                 results.append((z, f))
@@ -486,8 +491,7 @@ def optimize_actuation(ap: ActuationProblem, *, actuators: Actuators = "tdb",
                                  f"statuses {status}")
         z_best, f_best = min(results, key=lambda r: r[1])
         best = (z_best, f_best)
-        act = Actuation.from_vector(np.concatenate([z_best[:2] * eps_max, z_best[2:4] * f_max])
-                                    ).clipped(eps_max, f_max)  # IPOPT's bound relaxation
+        act = _scaled_actuation(ap, z_best).clipped(eps_max, f_max)  # IPOPT's bound relaxation
         # exchange: local minima of tau on the fine grid, refined in theta, that violate the
         # margin are added to the constraint angles
         bad = _violating_minima(ap, act, int(options.check_angles), options.exchange_tol)
