@@ -1,20 +1,29 @@
 """Fast path semantics against mock FMI instances whose C-ABI functions are Python callbacks.
 
-The same mock functions are called by the compiled loop (through their C
-addresses) and by the Python twin, so call sequences, time arguments, status
-handling and buffering can be compared exactly and checked against the
-expected master semantics.
+The programs are those the run path makes: a :class:`~rotorcosim.cosim.system.System`
+of the mock slaves, a :class:`~rotorcosim.cosim.master.algorithms.Jacobi` or
+:class:`~rotorcosim.cosim.master.algorithms.GaussSeidel` set up on them, and
+:func:`~rotorcosim.cosim.engine.fastpath.master_program`. The same mock
+functions are called by the compiled loop (through their C addresses) and by
+the Python twin, so call sequences, time arguments, status handling and
+buffering can be compared exactly and checked against the expected master
+semantics.
 """
 
 from __future__ import annotations
 
 import ctypes
+from functools import partial
 
 import numpy as np
 import pytest
 
 from rotorcosim.cosim.engine import fastpath as fp
+from rotorcosim.cosim.master.algorithms import GaussSeidel, Jacobi
 from rotorcosim.cosim.master.ticks import to_ticks
+from rotorcosim.cosim.scenario import ScenarioError
+from rotorcosim.cosim.slaves import ModelInfo, Slave, VariableInfo
+from rotorcosim.cosim.system import AlgebraicLoopError, Connection, System
 
 _vp, _dbl = ctypes.c_void_p, ctypes.c_double
 SET_T = ctypes.CFUNCTYPE(ctypes.c_int, _vp, ctypes.POINTER(ctypes.c_uint), ctypes.c_size_t,
@@ -24,28 +33,40 @@ DER_T = ctypes.CFUNCTYPE(ctypes.c_int, _vp, ctypes.POINTER(ctypes.c_uint), ctype
                          ctypes.POINTER(ctypes.c_int), ctypes.POINTER(_dbl))
 
 ENGINES = ("compiled", "python")
+CAUSALITY = {"u0": "input", "u1": "input", "y": "output", "t": "output", "z": "output"}
 
 
-class MockFmi:
+class MockFmi(Slave):
     """A tiny FMI 2.0 CS instance: state x, x <- x + h * (1 + sum(u)) per doStep.
 
     Inputs ``u0, u1`` (vr 0, 1); outputs ``y = x`` (vr 10), ``t = time`` (vr 11)
-    and ``z = x + u0`` (vr 12, direct feedthrough on ``u0``). ``step_status``
-    maps the n-th doStep (0-based) to the status it returns; ``get_status``
-    likewise for fmi2GetReal calls.
+    and ``z = x + u0`` (vr 12, declared direct feedthrough on ``u0``).
+    ``step_status`` maps the n-th doStep (0-based) to the status it returns;
+    ``get_status`` likewise for fmi2GetReal calls. ``derivatives=False``: no
+    ``fmi2SetRealInputDerivatives`` (the master cannot interpolate its inputs).
+    The compiled loop calls the callbacks through :meth:`fmi2_handle`.
     """
 
     VR = {"u0": 0, "u1": 1, "y": 10, "t": 11, "z": 12}
 
-    def __init__(self, name: str, log: list, *, step_status=None, get_status=None):
-        self.name, self.log = name, log
+    def __init__(self, name: str, log: list, *, step_status=None, get_status=None,
+                 derivatives: bool = True):
+        variables = {n: VariableInfo(n, vr, causality=CAUSALITY[n], start=0.0)
+                     for n, vr in self.VR.items()}
+        super().__init__(name, ModelInfo("mock", "2.0", "", variables,
+                                         {"y": (), "t": (), "z": ("u0",)}))
+        self.log = log
         self.x, self.time, self.u, self.du = 0.0, 0.0, [0.0, 0.0], [0.0, 0.0]
         self.n_steps, self.n_gets = 0, 0
         self.step_status = dict(step_status or {})
         self.get_status = dict(get_status or {})
         self.step_times: list[float] = []
         self._cb = (SET_T(self._set), SET_T(self._get), STEP_T(self._step), DER_T(self._der))
+        self.derivatives = derivatives
+        if derivatives:    # what the master looks for in a slave that is not an FMU
+            self.real_derivative_setter = self._derivative_setter
 
+    # the FMI functions --------------------------------------------------------
     def _set(self, c, vr, n, v):
         vals = []
         for i in range(n):
@@ -65,7 +86,7 @@ class MockFmi:
         return 0
 
     def _get(self, c, vr, n, v):
-        out = {10: self.x, 11: self.time, 12: self.x + self.u[0]}
+        out = {0: self.u[0], 1: self.u[1], 10: self.x, 11: self.time, 12: self.x + self.u[0]}
         for i in range(n):
             v[i] = out[vr[i]]
         self.log.append((self.name, "get", tuple(vr[i] for i in range(n))))
@@ -84,25 +105,75 @@ class MockFmi:
         self.time = t + h
         return s
 
-    def handle(self, component: int = 1) -> fp.FmiHandle:
+    # the slave interface -------------------------------------------------------
+    def instantiate(self):
+        pass
+
+    def setup_experiment(self, start_time, stop_time):
+        pass
+
+    def enter_initialization_mode(self):
+        pass
+
+    def exit_initialization_mode(self):
+        pass
+
+    def terminate(self):
+        pass
+
+    def free(self):
+        pass
+
+    def real_setter(self, vrs, values):
+        return partial(self._cb[0], 1, vrs, len(vrs), values)
+
+    def real_getter(self, vrs, values):
+        return partial(self._cb[1], 1, vrs, len(vrs), values)
+
+    def stepper(self):
+        return partial(self._cb[2], 1)
+
+    def _derivative_setter(self, vrs, values):
+        orders = (ctypes.c_int * len(vrs))(*([1] * len(vrs)))
+        call = partial(self._cb[3], 1, vrs, len(vrs), orders, values)
+        call.orders = orders
+        return call
+
+    def fmi2_handle(self, *, name: str | None = None) -> fp.FmiHandle:
         s, g, st, d = self._cb
-        return fp.FmiHandle(self.name, component, s, g, st, d, owner=self)
-
-    def spec(self, *, inputs=("u0", "u1"), outputs=("y", "t"), ratio=1, feedthrough=False):
-        ft = {"z": ("u0",)} if feedthrough and "z" in outputs else {}
-        return fp.SlotSpec(self.name, self.handle(), {p: self.VR[p] for p in inputs},
-                           {p: self.VR[p] for p in outputs}, ratio, ft)
+        return fp.FmiHandle(name or self.name, 1, s, g, st, d if self.derivatives else None,
+                            owner=self)
 
 
-def two_slots(engine, mode, *, ratio_b=2, log=None, links=None, observers=("a.y", "b.y"),
+def master(mode: str, *, step: float = 1e-5, **kw):
+    """The fixed-step master ``mode`` (its Python engine: the loops under test run the plan)."""
+    cls = GaussSeidel if mode == "gauss-seidel" else Jacobi
+    return cls(step=step, engine="python", **kw)
+
+
+def program(slaves, connections=(), *, mode, ratios=None, record=(), start_ticks=0, **kw):
+    """The compiled program of master ``mode`` on a system of ``slaves``, as a run makes it."""
+    system = System({s.name: s for s in slaves}, connections, step_ratios=ratios)
+    alg = master(mode, **kw)
+    alg.setup(system, system.instantiate(0.0, None), start_ticks=start_ticks)
+    try:
+        return fp.master_program(alg, record=record)
+    finally:
+        alg.close()
+
+
+#: b.y feeds a.u0 scaled: u0 = 2 * b.y + 0.5
+RING = [("a.y", "b.u0"), Connection("b.y", "a.u0", 2.0, 0.5, declared_factor=True)]
+
+
+def two_slots(engine, mode, *, ratio_b=2, log=None, connections=RING, observers=("a.y", "b.y"),
               a_kw=None, b_kw=None, **loop_kw):
     log = [] if log is None else log
     a = MockFmi("a", log, **(a_kw or {}))
     b = MockFmi("b", log, **(b_kw or {}))
-    links = links if links is not None else [("a.y", "b.u0"), ("b.y", "a.u0", 2.0, 0.5)]
-    prog = fp.build_program([a.spec(), b.spec(ratio=ratio_b)], links, mode=mode, step=1e-5,
-                            observers=observers)
+    prog = program([a, b], connections, mode=mode, ratios={"b": ratio_b}, record=observers)
     return fp.make_loop(prog, engine=engine, **loop_kw), a, b, log
+
 
 
 @pytest.mark.parametrize("engine", ENGINES)
@@ -161,8 +232,8 @@ def test_time_is_computed_from_ticks_not_accumulated(engine):
     log = []
     a = MockFmi("a", log)
     t0 = 123_456_789
-    prog = fp.build_program([a.spec(inputs=())], mode="jacobi", step_ticks=10_000,
-                            start_ticks=t0)
+    prog = program([a], mode="jacobi", step=1e-5, start_ticks=t0)
+    assert prog.step_ticks == 10_000
     loop = fp.make_loop(prog, engine=engine)
     n = 30_000
     loop.refresh()
@@ -261,39 +332,44 @@ def test_input_derivative_is_backward_difference_over_source_step(engine):
     log = []
     src = MockFmi("src", log)
     dst = MockFmi("dst", log)
-    links = [fp.Link("src.t", "dst.u1", factor=3.0, derivative=True)]
-    prog = fp.build_program([src.spec(inputs=(), outputs=("t",), ratio=2),
-                             dst.spec(inputs=("u1",), outputs=("y",))],
-                            links, mode="gauss-seidel", step=1e-5)
+    conn = [Connection("src.t", "dst.u1", 3.0, declared_factor=True)]
+    prog = program([src, dst], conn, mode="gauss-seidel", ratios={"src": 2},
+                   extrapolation="linear")
     loop = fp.make_loop(prog, engine=engine)
     loop.refresh()
     loop.run(n_steps=6)
-    ders = [v[0][1] for n, f, v in ((e[0], e[1], e[2]) for e in log if e[1] == "der")]
-    # src.t is its own time, read at points 2, 4, 6: the slope is 3 once two values exist
-    h2 = 2e-5
-    assert ders == [0.0, 0.0] + [(h2 - 0.0) * (3.0 / h2)] * 2 + [(2 * h2 - h2) * (3.0 / h2)] * 2
+    ders = [e[2][0][1] for e in log if e[1] == "der"]
+    # src.t is its own time, read at points 0, 2, 4, 6: the slope is the backward
+    # difference of the last two reads over their ticks, once two values exist
+    tps, h2 = 1e9, 20_000
+    t2, t4 = 2e-5, 2e-5 + 2e-5
+    assert ders == [0.0, 0.0] + [(t2 - 0.0) * 3.0 * tps / h2] * 2 \
+        + [(t4 - t2) * 3.0 * tps / h2] * 2
     assert all(abs(d - 3.0) < 1e-9 for d in ders[2:])
     # each derivative follows the set of its input (fmi2SetReal resets derivatives)
     seq = [e[1] for e in log if e[0] == "dst" and e[1] in ("set", "der")]
     assert seq == ["set", "der"] * 6
+    # the value set is extrapolated from the last read along the slope
+    sets = [e[2][0][1] for e in log if e[0] == "dst" and e[1] == "set"]
+    assert sets[:2] == [0.0, 0.0] and sets[2] == t2 * 3.0
+    assert sets[3] == t2 * 3.0 + ders[3] * ((30_000 - 20_000) / tps)
 
 
 @pytest.mark.parametrize("engine", ENGINES)
 def test_feedthrough_resolved_in_dataflow_order(engine):
     log = []
     a, b = MockFmi("a", log), MockFmi("b", log)
-    # a.z = a.x + a.u0 depends on its input directly; b consumes it
-    prog = fp.build_program([a.spec(outputs=("y", "z"), feedthrough=True), b.spec()],
-                            [("b.y", "a.u0"), ("a.z", "b.u0")], mode="jacobi", step=1e-5,
-                            observers=["a.z"])
+    # a.z = a.x + a.u0 depends on its input directly; b consumes it (and a.y)
+    prog = program([a, b], [("b.y", "a.u0"), ("a.z", "b.u0"), ("a.y", "b.u1")], mode="jacobi",
+                   record=["a.z"])
     loop = fp.make_loop(prog, engine=engine)
     loop.refresh()
     loop.run(n_steps=3)
-    # each point: step, read all outputs, then set a.u0 -> re-read a.z -> set b.u0
+    # each point: step, read all outputs, then set a.u0 -> re-read a.z -> set b's inputs
     assert [e[:2] for e in log[-7:]] == [("a", "step"), ("b", "step"), ("a", "get"),
                                          ("b", "get"), ("a", "set"), ("a", "get"), ("b", "set")]
     assert log[-5][2] == (10, 12) and log[-2][2] == (12,)
-    assert log[-1][2] == ((0, a.x + a.u[0]),)
+    assert log[-1][2] == ((0, a.x + a.u[0]), (1, a.x))
     assert loop.value("a.z") == a.x + a.u[0]
 
 
@@ -312,43 +388,72 @@ def test_buffer_full_returns_and_resumes(engine):
     assert loop.run(n_steps=7).steps == 3
 
 
-def test_spec_errors_name_the_culprit():
+@pytest.mark.parametrize("engine", ENGINES)
+def test_recorded_inputs_are_the_values_set(engine):
     log = []
     a, b = MockFmi("a", log), MockFmi("b", log)
-    sa, sb = a.spec(), b.spec()
-    with pytest.raises(fp.FastPathSpecError, match="b has no input 'v'"):
-        fp.build_program([sa, sb], [("a.y", "b.v")], mode="jacobi", step=1e-5)
-    with pytest.raises(fp.FastPathSpecError, match="no slot 'c'"):
-        fp.build_program([sa, sb], [("c.y", "b.u0")], mode="jacobi", step=1e-5)
-    with pytest.raises(fp.FastPathSpecError, match="already driven by a.y"):
-        fp.build_program([sa, sb], [("a.y", "b.u0"), ("a.t", "b.u0")], mode="jacobi",
-                         step=1e-5)
-    with pytest.raises(fp.FastPathSpecError, match="mode: expected"):
-        fp.build_program([sa], mode="euler", step=1e-5)
-    with pytest.raises(fp.FastPathSpecError, match="whole number of nanoseconds"):
-        fp.build_program([sa], mode="jacobi", step=1e-10 / 3)
-    with pytest.raises(fp.FastPathSpecError, match="b: step_ratio"):
-        fp.build_program([sa, b.spec(ratio=0)], mode="jacobi", step=1e-5)
-    with pytest.raises(fp.FastPathSpecError, match="input u1 is not connected"):
-        fp.build_program([sa, sb], [("a.y", "b.u0")], mode="jacobi", step=1e-5,
-                         observers=["b.u1"])
-    with pytest.raises(fp.FastPathSpecError, match="observer 'a.q'"):
-        fp.build_program([sa], mode="jacobi", step=1e-5, observers=["a.q"])
-    with pytest.raises(fp.FastPathSpecError, match="order: expected each of"):
-        fp.build_program([sa, sb], mode="gauss-seidel", step=1e-5, order=["a"])
-    fa = a.spec(outputs=("z",), feedthrough=True)
-    fb = fp.SlotSpec("b", b.handle(), {"u0": 0}, {"z": 12}, 1, {"z": ("u0",)})
-    with pytest.raises(fp.FastPathSpecError, match="algebraic loop"):
-        fp.build_program([fa, fb], [("a.z", "b.u0"), ("b.z", "a.u0")], mode="jacobi",
-                         step=1e-5)
-    no_der = fp.SlotSpec("b", fp.FmiHandle("b", 1, *b._cb[:3]), {"u0": 0}, {"y": 10})
-    with pytest.raises(fp.FastPathSpecError, match="no fmi2SetRealInputDerivatives"):
-        fp.build_program([sa, no_der], [fp.Link("a.y", "b.u0", derivative=True)],
-                         mode="jacobi", step=1e-5)
+    system = System({"a": a, "b": b}, [("a.y", "b.u0")])
+    slaves = system.instantiate(0.0, None)
+    slaves["b"].set_real([MockFmi.VR["u1"]], [0.75])      # an unconnected input, set once
+    alg = master("jacobi")
+    alg.setup(system, slaves)
+    prog = fp.master_program(alg, record=["a.y", "b.u0", "b.u1"])
+    rec = fp.collect(fp.make_loop(prog, engine=engine), n_steps=5)
+    # a connected input is the value the master set (a.y of the same point), an
+    # unconnected one is read from the FMU at each row
+    assert np.array_equal(rec.column("b.u0"), rec.column("a.y"))
+    assert rec.column("a.y")[-1] == a.x > 0.0
+    assert np.all(rec.column("b.u1") == 0.75)
+    assert ("b", "get", (1,)) in log
+
+
+def test_errors_name_the_culprit():
+    log = []
+    a, b = MockFmi("a", log), MockFmi("b", log)
+    # the system checks the connections and the port graph before anything runs
+    with pytest.raises(ScenarioError, match=r"b.v: component b \(slave\) has no variable 'v'"):
+        System({"a": a, "b": b}, [("a.y", "b.v")])
+    with pytest.raises(ScenarioError, match="unknown component 'c' in 'c.y'"):
+        System({"a": a, "b": b}, [("c.y", "b.u0")])
+    with pytest.raises(ScenarioError, match="b.u0 is already driven by a.y"):
+        System({"a": a, "b": b}, [("a.y", "b.u0"), ("a.t", "b.u0")])
+    with pytest.raises(ScenarioError, match="step_ratios.b: expected an integer >= 1"):
+        System({"a": a, "b": b}, step_ratios={"b": 0})
+    with pytest.raises(AlgebraicLoopError, match="a.z -> b.u0 -> b.z -> a.u0 -> a.z"):
+        System({"a": a, "b": b}, [("a.z", "b.u0"), ("b.z", "a.u0")])
+    # the master checks its own options
+    with pytest.raises(ValueError, match="whole number of nanoseconds"):
+        Jacobi(step=1e-10 / 3)
+    with pytest.raises(ScenarioError, match="order: expected each of"):
+        program([a, b], mode="gauss-seidel", order=["a"])
+    # the program checks the recorded variables
+    with pytest.raises(fp.FastPathSpecError, match="'a.q': a has no variable 'q'"):
+        program([a], mode="jacobi", record=["a.q"])
+    with pytest.raises(fp.FastPathSpecError, match="no component 'c'"):
+        program([a], mode="jacobi", record=["c.y"])
+    with pytest.raises(fp.FastPathSpecError, match="not set up"):
+        fp.master_program(Jacobi(step=1e-5))
     with pytest.raises(fp.FastPathSpecError, match="expected an fmpy FMU2Slave"):
         fp.fmi_handle(object())
     with pytest.raises(fp.FastPathSpecError, match="engine: expected"):
-        fp.make_loop(fp.build_program([sa], mode="jacobi", step=1e-5), engine="fortran")
+        fp.make_loop(program([a], mode="jacobi"), engine="fortran")
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_inputs_held_where_the_slave_cannot_interpolate(engine):
+    log = []
+    a, b = MockFmi("a", log), MockFmi("b", log, derivatives=False)
+    system = System({"a": a, "b": b}, [("a.y", "b.u0")])
+    alg = master("jacobi", extrapolation="linear")
+    alg.setup(system, system.instantiate(0.0, None))
+    assert alg.notes == ["component b does not declare canInterpolateInputs: its inputs are "
+                         "held constant over each step (zero-order hold)"]
+    loop = fp.make_loop(fp.master_program(alg), engine=engine)
+    loop.refresh()
+    loop.run(n_steps=4)
+    assert [e for e in log if e[1] == "der"] == []
+    sets = [e[2] for e in log if e[0] == "b" and e[1] == "set"]
+    assert sets[-1] == ((0, a.x),)        # the value read, not extrapolated
 
 
 def test_library_is_cached_by_content(fmu_cache):
