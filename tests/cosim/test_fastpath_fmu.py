@@ -2,19 +2,23 @@
 
 System: two Jeffcott rotors (one with unbalance) coupled by a massless spring
 component whose forces depend directly on its inputs (direct feedthrough).
-The co-simulation must agree with the monolithic model (the same components
-composed and integrated by CVODES) with first-order convergence in the
-communication step, and second order with input derivatives.
+The programs are those the run path makes: a :class:`~rotorcosim.cosim.system.System`
+of the FMUs, :class:`~rotorcosim.cosim.master.algorithms.Jacobi` or
+:class:`~rotorcosim.cosim.master.algorithms.GaussSeidel` set up on its slaves, and
+:func:`~rotorcosim.cosim.engine.fastpath.master_program`. The co-simulation must
+agree with the monolithic model (the same components composed and integrated
+by CVODES) with first-order convergence in the communication step, and second
+order with linear input extrapolation.
 """
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
 
 from rotorcosim.cosim.engine import fastpath as fp
+from rotorcosim.cosim.master.algorithms import GaussSeidel, Jacobi
+from rotorcosim.cosim.system import Connection, System
 from rotorcosim.fmus import build_fmu
 from rotorcosim.models.compose import compose
 from rotorcosim.models.examples import blowup, first_order_lag, nan_after
@@ -24,6 +28,8 @@ from rotorcosim.models.simulate import simulate
 
 COUPLING = [("a.x", "s.x1"), ("a.y", "s.y1"), ("b.x", "s.x2"), ("b.y", "s.y2"),
             ("s.f1x", "a.fx"), ("s.f1y", "a.fy"), ("s.f2x", "b.fx"), ("s.f2y", "b.fy")]
+#: the coupling with one connection scaled and offset
+SCALED = COUPLING[:7] + [Connection("s.f2y", "b.fy", 1.5, 0.25, declared_factor=True)]
 
 
 @pytest.fixture(scope="session")
@@ -44,59 +50,39 @@ def monolithic_end():
     return ref.y[-1, [names.index("a.x"), names.index("b.x")]]
 
 
-class Instances:
-    """Fresh fmpy instances of the given FMUs; freed on close."""
-
-    def __init__(self, paths: dict):
-        self.fmus, self.md = {}, {}
-        for name, path in paths.items():
-            md = read_model_description(str(path))
-            fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path)),
-                            modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
-            fmu.instantiate()
-            fmu.setupExperiment(startTime=0.0)
-            fmu.enterInitializationMode()
-            fmu.exitInitializationMode()
-            self.fmus[name], self.md[name] = fmu, md
-
-    def spec(self, name, *, ratio=1, outputs=None):
-        return fp.slot_spec(name, self.fmus[name], model_description=self.md[name],
-                            step_ratio=ratio, outputs=outputs)
-
-    def close(self):
-        from fmpy.fmi1 import FMICallException
-
-        for fmu in self.fmus.values():
-            try:
-                fmu.terminate()
-            except FMICallException:  # after an error FMI allows only freeing
-                pass
-            fmu.freeInstance()
-
-
-def pair_recording(fmus, engine, mode, *, step=1e-5, n_steps, ratios=None, links=None,
-                   buffer_rows=4096, decimation=1, observers=("a.x", "a.y", "b.x", "s.f1x")):
-    ratios = ratios or {}
-    inst = Instances({n: fmus[n] for n in ("a", "b", "s")})
+def recording(fmus, components, connections, *, engine, mode, step, n_steps, record,
+              ratios=None, extrapolation="none", buffer_rows=4096, decimation=1):
+    """Run the compiled program of master ``mode`` on fresh instances with loop ``engine``."""
+    system = System({n: fmus[n] for n in components}, connections, step_ratios=ratios)
+    slaves = system.instantiate(0.0, None)
     try:
-        slots = [inst.spec(n, ratio=ratios.get(n, 1)) for n in ("a", "b", "s")]
-        prog = fp.build_program(slots, links if links is not None else COUPLING, mode=mode,
-                                step=step, observers=list(observers))
+        cls = GaussSeidel if mode == "gauss-seidel" else Jacobi
+        alg = cls(step=step, extrapolation=extrapolation, engine="python")
+        alg.setup(system, slaves)
+        prog = fp.master_program(alg, record=list(record))
+        alg.close()
         loop = fp.make_loop(prog, engine=engine, buffer_rows=buffer_rows, decimation=decimation)
         return fp.collect(loop, n_steps=n_steps)
     finally:
-        inst.close()
+        for s in slaves.values():
+            s.free()
 
 
-MIXED_LINKS = [fp.Link(*c) for c in COUPLING[:6]] + [
-    fp.Link("s.f2x", "b.fx", derivative=True),
-    fp.Link("s.f2y", "b.fy", factor=1.5, offset=0.25)]
+def pair_recording(fmus, engine, mode, *, step=1e-5, n_steps, ratios=None, connections=COUPLING,
+                   extrapolation="none", buffer_rows=4096, decimation=1,
+                   observers=("a.x", "a.y", "b.x", "s.f1x")):
+    return recording(fmus, ("a", "b", "s"), connections, engine=engine, mode=mode, step=step,
+                     n_steps=n_steps, record=observers, ratios=ratios,
+                     extrapolation=extrapolation, buffer_rows=buffer_rows,
+                     decimation=decimation)
 
 
+@pytest.mark.parametrize("extrapolation", ["none", "linear"])
 @pytest.mark.parametrize("mode", ["gauss-seidel", "jacobi"])
 @pytest.mark.parametrize("ratios", [{}, {"b": 2, "s": 3}])
-def test_compiled_and_python_bit_identical(fmus, mode, ratios):
-    kw = dict(n_steps=900, ratios=ratios, links=MIXED_LINKS, buffer_rows=7, decimation=3)
+def test_compiled_and_python_bit_identical(fmus, mode, ratios, extrapolation):
+    kw = dict(n_steps=900, ratios=ratios, connections=SCALED, extrapolation=extrapolation,
+              buffer_rows=7, decimation=3)
     rc = pair_recording(fmus, "compiled", mode, **kw)
     rp = pair_recording(fmus, "python", mode, **kw)
     assert rc.outcome.reason == rp.outcome.reason == "done"
@@ -106,49 +92,46 @@ def test_compiled_and_python_bit_identical(fmus, mode, ratios):
     assert np.all(np.isfinite(rc.values)) and np.abs(rc.column("s.f1x")).max() > 1e-3
 
 
-def test_modes_and_rates_change_the_answer(fmus):
+def test_modes_rates_and_extrapolation_change_the_answer(fmus):
     """Guard against a bit-identity test that compares a constant with itself."""
-    base = pair_recording(fmus, "compiled", "gauss-seidel", n_steps=300, links=MIXED_LINKS)
-    for mode, ratios in (("jacobi", {"b": 2}), ("gauss-seidel", {"b": 2})):
+    base = pair_recording(fmus, "compiled", "gauss-seidel", n_steps=300, connections=SCALED)
+    for mode, ratios, extrapolation in (("jacobi", {"b": 2}, "none"),
+                                        ("gauss-seidel", {"b": 2}, "none"),
+                                        ("gauss-seidel", None, "linear")):
         other = pair_recording(fmus, "compiled", mode, n_steps=300, ratios=ratios,
-                               links=MIXED_LINKS)
+                               connections=SCALED, extrapolation=extrapolation)
         assert not np.array_equal(base.values, other.values)
 
 
-def _errors(fmus, ref, *, mode, links):
+def _errors(fmus, ref, *, mode, extrapolation):
     steps = np.array([4e-5, 2e-5, 1e-5])
     errs = []
     for h in steps:
         rec = pair_recording(fmus, "compiled", mode, step=float(h), n_steps=round(0.02 / h),
-                             links=links, observers=("a.x", "b.x"))
+                             extrapolation=extrapolation, observers=("a.x", "b.x"))
         errs.append(np.abs(rec.values[-1] - ref))
     return steps, np.array(errs)
 
 
 @pytest.mark.parametrize("mode", ["gauss-seidel", "jacobi"])
 def test_converges_to_monolithic_first_order(fmus, monolithic_end, mode):
-    steps, errs = _errors(fmus, monolithic_end, mode=mode, links=COUPLING)
+    steps, errs = _errors(fmus, monolithic_end, mode=mode, extrapolation="none")
     slope = np.polyfit(np.log(steps), np.log(errs), 1)[0]
     assert np.all(np.abs(slope - 1.0) < 0.1), slope
     assert np.all(errs[-1] < 2e-3 * np.abs(monolithic_end))
 
 
 def test_input_derivatives_give_second_order(fmus, monolithic_end):
-    links = [fp.Link(a, b, derivative=b.split(".")[1] in ("fx", "fy")) for a, b in COUPLING]
-    steps, errs = _errors(fmus, monolithic_end, mode="jacobi", links=links)
+    steps, errs = _errors(fmus, monolithic_end, mode="jacobi", extrapolation="linear")
     slope = np.polyfit(np.log(steps), np.log(errs), 1)[0]
     assert np.all(np.abs(slope - 2.0) < 0.15), slope
     assert np.all(errs[-1] < 2e-5 * np.abs(monolithic_end))
 
 
 def _chain(fmus, engine, source, *, mode, step, n_steps):
-    inst = Instances({source: fmus[source], "lag": fmus["lag"]})
-    try:
-        prog = fp.build_program([inst.spec(source), inst.spec("lag")], [(f"{source}.y", "lag.u")],
-                                mode=mode, step=step, observers=[f"{source}.y", "lag.z"])
-        return fp.collect(fp.make_loop(prog, engine=engine, buffer_rows=16), n_steps=n_steps)
-    finally:
-        inst.close()
+    return recording(fmus, (source, "lag"), [(f"{source}.y", "lag.u")], engine=engine,
+                     mode=mode, step=step, n_steps=n_steps, record=[f"{source}.y", "lag.z"],
+                     buffer_rows=16)
 
 
 @pytest.mark.parametrize("mode", ["gauss-seidel", "jacobi"])
