@@ -6,17 +6,21 @@ Command::
 
 System: 4 trivial FMUs in a ring (each a first-order lag: one state, one
 input, one output, RK4 with 1 substep), Gauss-Seidel, step 1e-5 s,
-u_{i+1} = y_i. Measured in the same run, on the same FMU binary, per
-communication step (median and minimum over ``--repeat`` runs of ``--steps``
-steps each):
+u_{i+1} = y_i. The compiled programs are those a run makes: a
+:class:`rotorcosim.cosim.system.System` of the FMU slaves,
+:class:`rotorcosim.cosim.master.algorithms.GaussSeidel` set up on them and
+:func:`rotorcosim.cosim.engine.fastpath.master_program`. Measured in the same
+run, on the same FMU binary, per communication step (median and minimum over
+``--repeat`` runs of ``--steps`` steps each):
 
 * ``compiled``: :class:`rotorcosim.cosim.engine.fastpath.CompiledLoop` (set,
   doStep, get for each FMU; no observers);
 * ``compiled + record``: the same, recording the 4 outputs every step into
   the observer buffer (flushed when full);
-* ``doStep only (C)``: a compiled program that only calls ``fmi2DoStep`` on
-  the 4 FMUs -- the FMUs' own cost of a step, so ``compiled - doStep only`` is
-  the master's overhead including the set/get calls;
+* ``doStep only (C)``: the program of the same 4 FMUs without connections,
+  which only calls ``fmi2DoStep`` on them -- the FMUs' own cost of a step, so
+  ``compiled - doStep only`` is the master's overhead including the set/get
+  calls;
 * ``python twin``: :class:`rotorcosim.cosim.engine.fastpath.PythonLoop`, the same
   program in Python with preallocated ctypes arrays;
 * ``fmpy API``: a plain loop over fmpy's ``FMU2Slave`` friendly API,
@@ -28,6 +32,7 @@ Targets: compiled <= 2 us/step and at least 10x below the fmpy API loop.
 from __future__ import annotations
 
 import argparse
+import ctypes
 import statistics
 import time
 
@@ -45,6 +50,7 @@ def lag_component():
 
 
 def open_instances(path, n):
+    """``n`` initialized fmpy instances of the FMU at ``path`` (for the fmpy API loop)."""
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
 
@@ -68,30 +74,48 @@ def close(fmus):
         f.freeInstance()
 
 
-def ring_program(fmus, md, *, observe: bool, steps_only: bool = False):
-    from rotorcosim.cosim.engine import fastpath as fp
+def ring_system(path, n, *, steps_only: bool = False):
+    """The ring ``lag0 -> lag1 -> ... -> lag0`` (``steps_only``: no connections, u = 1)."""
+    from rotorcosim.cosim.system import System
 
-    n = len(fmus)
+    names = [f"lag{i}" for i in range(n)]
     if steps_only:
         # hold u = 1 (the ring's steady value): a decaying state would hit denormals
-        vu = [v.valueReference for v in md.modelVariables if v.name == "u"]
-        for f in fmus:
-            f.setReal(vu, [1.0])
-        slots = [fp.SlotSpec(f"lag{i}", fp.fmi_handle(f)) for i, f in enumerate(fmus)]
-        return fp.build_program(slots, mode="gauss-seidel", step=1e-5)
-    slots = [fp.slot_spec(f"lag{i}", f, model_description=md) for i, f in enumerate(fmus)]
-    links = [(f"lag{i}.y", f"lag{(i + 1) % n}.u") for i in range(n)]
-    obs = [f"lag{i}.y" for i in range(n)] if observe else []
-    return fp.build_program(slots, links, mode="gauss-seidel", step=1e-5, observers=obs)
+        return System({m: path for m in names}, initial={f"{m}.u": 1.0 for m in names})
+    return System({m: path for m in names},
+                  [(f"lag{i}.y", f"lag{(i + 1) % n}.u") for i in range(n)])
+
+
+def ring_program(system, slaves, *, observe: bool):
+    """The compiled program of Gauss-Seidel on the set-up ring, as a run makes it."""
+    from rotorcosim.cosim.engine import fastpath as fp
+    from rotorcosim.cosim.master.algorithms import GaussSeidel
+
+    alg = GaussSeidel(step=1e-5, engine="python")
+    alg.setup(system, slaves)
+    obs = [f"{m}.y" for m in system.components] if observe else []
+    prog = fp.master_program(alg, record=obs)
+    alg.close()
+    return prog
+
+
+def last_successful_time(slave) -> float:
+    """``fmi2GetRealStatus(fmi2LastSuccessfulTime)`` of an FMU slave."""
+    value = ctypes.c_double()
+    status = slave.function("fmi2GetRealStatus")(slave.component, 2, ctypes.byref(value))
+    if status:
+        raise RuntimeError(f"{slave.name}: fmi2GetRealStatus returned {status}")
+    return value.value
 
 
 def time_loop(path, engine, steps, *, observe=False, steps_only=False):
     """Seconds per step of a fast-path loop on fresh instances."""
     from rotorcosim.cosim.engine import fastpath as fp
 
-    fmus, md = open_instances(path, 4)
+    system = ring_system(path, 4, steps_only=steps_only)
+    slaves = system.instantiate(0.0, None)
     try:
-        prog = ring_program(fmus, md, observe=observe, steps_only=steps_only)
+        prog = ring_program(system, slaves, observe=observe)
         loop = fp.make_loop(prog, engine=engine, buffer_rows=4096,
                             decimation=1 if observe else 0)
         loop.refresh()
@@ -108,13 +132,15 @@ def time_loop(path, engine, steps, *, observe=False, steps_only=False):
             elif res.reason != "done":
                 raise RuntimeError(f"benchmark loop stopped: {res}")
         dt = time.perf_counter() - t0
-        status = fmus[0].getRealStatus(2)           # fmi2LastSuccessfulTime
+        status = last_successful_time(slaves["lag0"])
         if abs(status - (t_start + steps * 1e-5)) > 1e-9:
             raise RuntimeError(f"benchmark loop: FMU time {status}, expected "
                                f"{t_start + steps * 1e-5}")
         return dt / steps
     finally:
-        close(fmus)
+        for s in slaves.values():
+            s.terminate()
+            s.free()
 
 
 def time_fmpy_api(path, steps):
