@@ -20,7 +20,8 @@ Command (run by hand; a few minutes on a 2-core machine)::
      with ``method="fmu"`` builds it with ``n_substeps`` = the largest of the
      components' (10, the TDB's), i.e. 1e-5 s / 10 = 1 us, the finest internal
      step (rotor and AMB use 4 substeps, 2.5 us). It is stepped here at the
-     communication step by the compiled loop (one slot, no connections), the
+     communication step by the compiled loop (a system of that one FMU, no
+     connections, Jacobi's program from ``master_program``), the
      event applied at its tick, the same 13 signals recorded every step: the
      like-for-like reference. ``run_reference(method="fmu")`` itself (fmpy's
      list-based API, composing the model included) is listed too;
@@ -35,10 +36,11 @@ Command (run by hand; a few minutes on a 2-core machine)::
    recording, on fresh instances: the compiled loop of the master's program;
    the same program without its value copies (the very same FMI calls with
    the same arguments, the values never moved: the FMUs' own cost of the
-   step); a C loop that only calls ``fmi2DoStep`` on the three FMUs; a C loop
-   calling ``fmi2DoStep`` and ``fmi2GetReal`` of the connected outputs (the
-   FMUs evaluate their outputs inside ``fmi2GetReal``, again after an input
-   changed a direct-feedthrough output); the program with every FMI call
+   step); the program reduced to its ``fmi2DoStep`` calls on the three FMUs;
+   the program reduced to ``fmi2DoStep`` and the ``fmi2GetReal`` of the
+   connected outputs (the FMUs evaluate their outputs inside ``fmi2GetReal``,
+   again after an input changed a direct-feedthrough output); the program with
+   every FMI call
    removed (its value copies, the extrapolation arithmetic and the loop: the
    compiled master's own work, measured directly); the Python loop.
    Overheads: the copies-only loop; loop - its FMI calls (a cross-check, noisy:
@@ -110,35 +112,35 @@ def monolithic_fmu(scn):
 
 
 def run_monolithic(path, model, scn):
-    """Step the monolithic FMU with the compiled loop; returns (wall s, Results-like)."""
-    from fmpy import extract, read_model_description
-    from fmpy.fmi2 import FMU2Slave
+    """Step the monolithic FMU with the compiled loop; returns (wall s, Results-like).
 
+    The FMU is the one component of a :class:`~rotorcosim.cosim.system.System`
+    (no connections) stepped by :class:`~rotorcosim.cosim.master.algorithms.Jacobi`
+    through :func:`~rotorcosim.cosim.engine.fastpath.master_program`, as a run
+    would; the wall time counts the master's set-up and the loop, as the
+    co-simulation's does.
+    """
     from rotorcosim.cosim.engine import fastpath as fp
-    from rotorcosim.cosim.results import Results
+    from rotorcosim.cosim.master.algorithms import Jacobi
     from rotorcosim.cosim.master.ticks import to_ticks
+    from rotorcosim.cosim.results import Results
+    from rotorcosim.cosim.system import System
 
-    md = read_model_description(str(path))
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path)),
-                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="mono")
-    fmu.instantiate()
+    initial = {s.name: v for s, v in zip(model.states, model.start_vector())}
+    initial.update({s.name: v for s, v in zip(model.discrete_states,
+                                              model.discrete_start_vector())})
+    initial.update({u.name: u.start for u in model.inputs})
+    initial.update(scn.initial)
+    system = System({"m": path}, parameters={"m": {q.name: q.value for q in model.parameters}},
+                    initial={f"m.{k}": v for k, v in initial.items()})
+    slaves = system.instantiate(scn.experiment.start_time, None)
+    fmu = slaves["m"]
     try:
-        fmu.setupExperiment(startTime=scn.experiment.start_time)
-        values = {q.name: q.value for q in model.parameters}
-        values.update({s.name: v for s, v in zip(model.states, model.start_vector())})
-        values.update({s.name: v for s, v in zip(model.discrete_states,
-                                                 model.discrete_start_vector())})
-        values.update({u.name: u.start for u in model.inputs})
-        values.update(scn.initial)
-        fmu.setReal([vr[k] for k in values], list(values.values()))
-        fmu.enterInitializationMode()
-        fmu.exitInitializationMode()
         rec = list(scn.outputs.variables)
         t0 = time.perf_counter()
-        slot = fp.slot_spec("m", fmu, model_description=md, inputs=[], outputs=rec)
-        prog = fp.build_program([slot], mode="jacobi", step=scn.experiment.step,
-                                observers=[f"m.{v}" for v in rec])
+        alg = Jacobi(step=scn.experiment.step, engine="python")
+        alg.setup(system, slaves, start_ticks=to_ticks(scn.experiment.start_time))
+        prog = fp.master_program(alg, record=[f"m.{v}" for v in rec])
         loop = fp.make_loop(prog, decimation=1)
         chunks = []
 
@@ -161,14 +163,14 @@ def run_monolithic(path, model, scn):
                     raise RuntimeError(f"monolithic loop stopped: {res}")
                 break
             if event is not None:
-                fmu.setReal([vr[k] for k in event.values], list(event.values.values()))
+                fmu.set_real([fmu.vr(k) for k in event.values], list(event.values.values()))
                 loop.refresh()
                 record()
         chunks.append(loop.flush())
         wall = time.perf_counter() - t0
         fmu.terminate()
     finally:
-        fmu.freeInstance()
+        fmu.free()
     k = np.concatenate([c[0] for c in chunks])
     vals = np.concatenate([c[1] for c in chunks])
     return wall, Results(time=np.array([prog.time(int(x)) for x in k]), names=tuple(rec),
@@ -272,12 +274,25 @@ def bench_overhead(repeat: int, n_steps: int = 10_000) -> dict:
         return _loop_time(fp.make_loop(prog, decimation=0), n_steps)
 
     def steps_only(slaves, *, reads: bool):
+        # the master's program reduced to its fmi2DoStep calls and, with ``reads``, the first
+        # fmi2GetReal of each component after them (all its connected outputs); no copies
         alg = Jacobi(step=step, extrapolation="linear", engine="python")
         alg.setup(system, slaves)
-        w = alg.wiring
-        slots = [fp.slot_spec(n, slaves[n], inputs=[], outputs=w.outputs[i] if reads else [])
-                 for i, n in enumerate(w.names)]
-        prog = fp.build_program(slots, mode="jacobi", step=step)
+        prog = fp.master_program(alg)
+        kinds = (fp.OP_STEP, fp.OP_GET) if reads else (fp.OP_STEP,)
+
+        def reduce(ops):
+            kept, read = [], set()
+            for o in ops:
+                if o.kind not in kinds or (o.kind == fp.OP_GET and o.slot in read):
+                    continue
+                if o.kind == fp.OP_GET:
+                    read.add(o.slot)
+                kept.append(dataclasses.replace(o, pre=(), post=()))
+            return tuple(kept)
+        refresh = prog.refresh_phases or (prog.init_ops,) * len(prog.phases)
+        prog = dataclasses.replace(prog, phases=tuple(map(reduce, prog.phases)),
+                                   refresh_phases=tuple(map(reduce, refresh)))
         return _loop_time(fp.make_loop(prog, decimation=0), n_steps)
 
     def python(slaves):
