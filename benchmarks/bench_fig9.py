@@ -40,9 +40,8 @@ Command (run by hand; a few minutes on a 2-core machine)::
    the program reduced to ``fmi2DoStep`` and the ``fmi2GetReal`` of the
    connected outputs (the FMUs evaluate their outputs inside ``fmi2GetReal``,
    again after an input changed a direct-feedthrough output); the program with
-   every FMI call
-   removed (its value copies, the extrapolation arithmetic and the loop: the
-   compiled master's own work, measured directly); the Python loop.
+   every FMI call removed (its value copies, the extrapolation arithmetic and
+   the loop: the compiled master's own work, measured directly); the Python loop.
    Overheads: the copies-only loop; loop - its FMI calls (a cross-check, noisy:
    without value copies the dynamics differ and the FMUs' cost shifts a
    little); loop - doStep only (an upper bound that counts the FMUs' work

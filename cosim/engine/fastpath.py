@@ -42,10 +42,12 @@ rounded quotient as long as ``t0 + k * dt <= 2**53`` ticks (about 104 days at
 algorithm (:class:`~rotorcosim.cosim.master.algorithms.Jacobi`,
 :class:`~rotorcosim.cosim.master.algorithms.GaussSeidel`, with zero-order hold or
 linear extrapolation) into a program with the very same FMI calls -- the
-master's ``engine="compiled"``. :func:`build_program`
-makes the same kind of program from slots and links without a system
-(any FMI 2.0 instances); :class:`ProgramBuilder` is the lower-level
-interface for masters that schedule their own operations.
+master's ``engine="compiled"``. It is the only planner: the port graph, the
+feedthrough order and the algebraic-loop check are those of the
+:class:`~rotorcosim.cosim.system.System` and the algorithm, so any FMI 2.0
+(or, through a shim, 3.0) FMU runs compiled by being a component of a system.
+:class:`ProgramBuilder` is the lower-level interface for masters that
+schedule their own operations.
 
 A loop is used as: :meth:`~CompiledLoop.refresh` (consistent inputs and
 outputs at the start, again after an event changed an FMU), then
@@ -58,19 +60,20 @@ uses them exists.
 The code lives in :mod:`~rotorcosim.cosim.engine.build` (compiling and
 loading the C library, its ABI), :mod:`~rotorcosim.cosim.engine.program`
 (FMU handles, program tables, :class:`ProgramBuilder`),
-:mod:`~rotorcosim.cosim.engine.planner` (:func:`build_program`,
-:func:`master_program`) and
+:mod:`~rotorcosim.cosim.engine.planner` (:func:`master_program`) and
 :mod:`~rotorcosim.cosim.engine.engines` (the two engines, :func:`make_loop`,
 :func:`collect`); this module re-exports their public names.
 
 Example
 -------
->>> from rotorcosim.cosim.engine.fastpath import collect, make_loop, slot_spec, build_program
->>> slots = [slot_spec("rotor", rotor_fmu, model_description=md_rotor),
-...          slot_spec("tdb", tdb_fmu, model_description=md_tdb)]        # doctest: +SKIP
->>> prog = build_program(slots, [("rotor.x", "tdb.x_r"), ("tdb.f", "rotor.fx")],
-...                      mode="gauss-seidel", step=1e-5,
-...                      observers=["rotor.x"])                           # doctest: +SKIP
+>>> from rotorcosim.cosim.engine.fastpath import collect, make_loop, master_program
+>>> from rotorcosim.cosim.master.algorithms import GaussSeidel
+>>> from rotorcosim.cosim.system import System
+>>> system = System({"rotor": "rotor.fmu", "tdb": "tdb.fmu"},
+...                 [("rotor.x", "tdb.x_r"), ("tdb.f", "rotor.fx")])     # doctest: +SKIP
+>>> alg = GaussSeidel(step=1e-5, engine="python")
+>>> alg.setup(system, system.instantiate(0.0, None))                     # doctest: +SKIP
+>>> prog = master_program(alg, record=["rotor.x"])                       # doctest: +SKIP
 >>> rec = collect(make_loop(prog, engine="compiled"), n_steps=1000)      # doctest: +SKIP
 >>> rec.values.shape                                                     # doctest: +SKIP
 (1001, 1)
@@ -110,14 +113,7 @@ from .engines import (
     collect,
     make_loop,
 )
-from .planner import (
-    Link,
-    Mode,
-    SlotSpec,
-    build_program,
-    master_program,
-    slot_spec,
-)
+from .planner import master_program
 from .program import (
     Copy,
     FmiHandle,
@@ -135,8 +131,8 @@ from .program import (
 )
 
 __all__ = [
-    "FastPathError", "FastPathSpecError", "FmiHandle", "fmi_handle", "SlotSpec", "slot_spec",
-    "Link", "Program", "ProgramBuilder", "build_program", "master_program",
+    "FastPathError", "FastPathSpecError", "FmiHandle", "fmi_handle", "Program",
+    "ProgramBuilder", "master_program",
     "FmiReport", "RunResult", "Recording", "CompiledLoop", "PythonLoop", "make_loop", "collect",
     "library_path", "load_library", "OpSpec", "copy_plain", "copy_affine", "copy_diff",
     "copy_slope", "copy_extrapolated", "copy_const",

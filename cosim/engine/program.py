@@ -3,8 +3,9 @@
 :class:`FmiHandle` / :func:`fmi_handle` give the C loop an instance's
 ``fmi2Component`` and functions; the ``copy_*`` functions, :class:`OpSpec`
 and :class:`Program` are the tables an engine runs (module docstring of
-:mod:`rotorcosim.cosim.engine.fastpath`); :class:`ProgramBuilder` assembles them.
-Public names are re-exported by :mod:`rotorcosim.cosim.engine.fastpath`.
+:mod:`rotorcosim.cosim.engine.fastpath`); :class:`ProgramBuilder` assembles them,
+from a master algorithm's own plan in
+:func:`~rotorcosim.cosim.engine.planner.master_program`. Public names are re-exported by :mod:`rotorcosim.cosim.engine.fastpath`.
 """
 
 from __future__ import annotations
@@ -217,7 +218,8 @@ class OpSpec:
 class Program:
     """Everything an engine needs: slots, value pool layout, operations per phase.
 
-    Built by :class:`ProgramBuilder` or :func:`build_program`; engines copy
+    Built by :class:`ProgramBuilder` (for a master algorithm's plan:
+    :func:`~rotorcosim.cosim.engine.planner.master_program`); engines copy
     it into their own preallocated tables, so one program can feed several
     engines (on *different* FMU instances).
 
@@ -407,7 +409,7 @@ class ProgramBuilder:
 
 
 class _Emitter:
-    """Pool layout and operation emitters shared by every program front end.
+    """Pool layout and operation emitters of a master's program (``planner.master_program``).
 
     Slot ``i`` has its connected inputs (``inputs[i]``: ``(port, vr)`` in value
     order) and the outputs read at its points (``outputs[i]``). ``feeds[i][p]``
