@@ -54,6 +54,28 @@ def jeffcott_fmu(jeffcott_component):
     return build_fmu(jeffcott_component, n_substeps=20)
 
 
+def _assert_same_bits(compiled, python):
+    """Two results of one run, ``engine="compiled"`` and ``engine="python"``, agree to the bit.
+
+    Same columns, same times, every column ``np.array_equal``, same master
+    statistics; both complete.
+    """
+    import numpy as np
+
+    assert compiled.metadata["engine"] == "compiled" and python.metadata["engine"] == "python"
+    assert not compiled.partial and not python.partial
+    assert compiled.names == python.names and np.array_equal(compiled.time, python.time)
+    for j, name in enumerate(compiled.names):
+        assert np.array_equal(compiled.values[:, j], python.values[:, j]), name
+    assert compiled.metadata["statistics"] == python.metadata["statistics"]
+
+
+@pytest.fixture(scope="session")
+def assert_same_bits():
+    """``assert_same_bits(compiled, python)``: the engines' results agree to the bit."""
+    return _assert_same_bits
+
+
 @pytest.fixture
 def run_notebook(monkeypatch):
     """Execute ``notebooks/NAME`` with its small settings (``ROTORCOSIM_NOTEBOOK_FAST=1``).

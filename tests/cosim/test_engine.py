@@ -2,8 +2,11 @@
 
 The compiled engine translates the master's own plan into a program for the
 C loop; results, failures, events and observers must come out exactly as
-with the Python loop: two Jeffcott rotors coupled through a massless spring
-with direct feedthrough, multi-rate, with and without input extrapolation;
+with the Python loop of :class:`~rotorcosim.cosim.master.algorithms.Jacobi` /
+:class:`~rotorcosim.cosim.master.algorithms.GaussSeidel`: the two-rotor system
+(two Jeffcott rotors, a direct-feedthrough spring, a scaled and offset
+connection; ``two_rotors`` in conftest.py), single- and multi-rate, with and
+without input extrapolation, in the default and an explicit stepping order;
 components whose output turns NaN or whose state blows up mid-run.
 """
 
@@ -12,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from rotorcosim.cosim.engine import fastpath as fp
 from rotorcosim.cosim.master.algorithms import GaussSeidel, Jacobi
 from rotorcosim.cosim.master.events import Event
 from rotorcosim.cosim.observers import Observer, TimeSeriesObserver
@@ -21,36 +25,25 @@ from rotorcosim.cosim.loading import load_scenario
 from mock_slave import MockSlave
 from rotorcosim.cosim.slaves import SlaveError
 from rotorcosim.cosim.system import System
-from rotorcosim.fmus import build_fmu
-from rotorcosim.models.examples import blowup, first_order_lag, nan_after
-from rotorcosim.models.examples import rotor_spring as spring
-from rotorcosim.models.jeffcott import jeffcott
-
-CONNECTIONS = [("a.x", "s.x1"), ("a.y", "s.y1"), ("b.x", "s.x2"), ("b.y", "s.y2"),
-               ("s.f1x", "a.fx"), ("s.f1y", "a.fy"), ("s.f2x", "b.fx"), ("s.f2y", "b.fy", 1.5)]
-# connected outputs, a feedthrough output, inputs of interpolating FMUs (read from the
-# FMU after its step), an unconnected output of a 2-step component and a parameter
-# changed by an event
-RECORDED = ["a.x", "b.y", "s.f1x", "s.f2y", "s.x1", "a.fx", "b.vx", "a.beta"]
-
-
-@pytest.fixture(scope="module")
-def paths():
-    return {"jeffcott": build_fmu(jeffcott(), n_substeps=2), "spring": build_fmu(spring()),
-            "root": build_fmu(nan_after(), n_substeps=1),
-            "blowup": build_fmu(blowup(with_input=True), n_substeps=1),
-            "lag": build_fmu(first_order_lag(), n_substeps=1)}
+# every connected output, inputs of interpolating FMUs (read from the FMU after its
+# step), an unconnected output of a 2-step component and a parameter changed by an event
+RECORDED = ["a.x", "a.y", "b.x", "b.y", "s.f1x", "s.f1y", "s.f2x", "s.f2y", "s.x1", "a.fx",
+            "b.vx", "a.beta"]
+MULTI_RATE = {"b": 2, "s": 3}
+#: the union of the cases: every mode, extrapolation and rate; an explicit stepping
+#: order with Gauss-Seidel (the default is s, a, b: the spring first; a, b, s is another
+#: sequence of FMI calls with the same numbers, the spring being stateless)
+CASES = [pytest.param(mode, None, ext, ratios, id=f"{mode}-{ext}-{rate}")
+         for mode in ("gauss-seidel", "jacobi") for ext in ("none", "linear")
+         for rate, ratios in (("single-rate", {}), ("multi-rate", MULTI_RATE))]
+CASES += [pytest.param("gauss-seidel", ["a", "b", "s"], "none", ratios, id=f"order-abs-{rate}")
+          for rate, ratios in (("single-rate", {}), ("multi-rate", MULTI_RATE))]
 
 
-def rotors(paths, ratios):
-    return System({"s": paths["spring"], "a": paths["jeffcott"], "b": paths["jeffcott"]},
-                  CONNECTIONS, parameters={"b": {"e": 0.0}}, step_ratios=ratios)
-
-
-def master(kind, engine, extrapolation):
+def master(kind, engine, extrapolation, **options):
     if kind == "gauss-seidel":
-        return GaussSeidel(step=1e-5, extrapolation=extrapolation, engine=engine)
-    return Jacobi(step=1e-5, extrapolation=extrapolation, engine=engine)
+        return GaussSeidel(step=1e-5, extrapolation=extrapolation, engine=engine, **options)
+    return Jacobi(step=1e-5, extrapolation=extrapolation, engine=engine, **options)
 
 
 class Sampler(Observer):
@@ -67,62 +60,99 @@ class Sampler(Observer):
         self.seen.append((k, self.slave.get_real([self.slave.vr("x")])[0]))
 
 
-def run_rotors(paths, kind, engine, extrapolation, ratios, *, stop=3e-3):
+def run_rotors(two_rotors, kind, engine, extrapolation, ratios, order=None, *, stop=3e-3):
+    """Run the two rotors through :func:`simulate`: every point recorded, two events."""
     sampler = Sampler()
     coarse = TimeSeriesObserver(["b.x", "s.f2x"], interval=4e-5)
-    res = simulate(rotors(paths, ratios), master(kind, engine, extrapolation), stop_time=stop,
-                   variables=RECORDED, interval=2e-5,
+    system = two_rotors.system(two_rotors.scaled, step_ratios=ratios, order=order)
+    res = simulate(system, master(kind, engine, extrapolation), stop_time=stop,
+                   variables=RECORDED, interval=1e-5,
                    events=[Event(1.2e-3, {"a.beta": 1.0}), Event(2.0e-3, {"a.beta": -0.5})],
                    observers=[sampler, coarse])
     return res, sampler.seen, coarse.arrays()
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("extrapolation", ["none", "linear"])
-@pytest.mark.parametrize("kind", ["gauss-seidel", "jacobi"])
-@pytest.mark.parametrize("ratios", [{}, {"b": 2, "s": 3}], ids=["single-rate", "multi-rate"])
-def test_compiled_equals_python_to_the_bit(paths, kind, extrapolation, ratios):
-    rc, seen_c, coarse_c = run_rotors(paths, kind, "compiled", extrapolation, ratios)
-    rp, seen_p, coarse_p = run_rotors(paths, kind, "python", extrapolation, ratios)
-    assert rc.metadata["engine"] == "compiled" and rp.metadata["engine"] == "python"
-    assert not rc.partial and len(rc) == 151
-    for j, name in enumerate(RECORDED):
-        assert np.array_equal(rc.values[:, j], rp.values[:, j]), name
+@pytest.mark.parametrize("kind, order, extrapolation, ratios", CASES)
+def test_compiled_engine_gives_the_same_bits(two_rotors, program_run, assert_same_bits,
+                                             kind, order, extrapolation, ratios):
+    """Run path: compiled engine against the master's Python loop, every value at every
+    point, events and observers; program: the C loop against its Python twin through a
+    7-row buffer with every third row recorded."""
+    rc, seen_c, coarse_c = run_rotors(two_rotors, kind, "compiled", extrapolation, ratios, order)
+    rp, seen_p, coarse_p = run_rotors(two_rotors, kind, "python", extrapolation, ratios, order)
+    assert_same_bits(rc, rp)
+    assert list(rc.names) == RECORDED and len(rc) == 301
     assert seen_c == seen_p and len(seen_c) == 300 // 7 + 1
     assert np.array_equal(coarse_c[1], coarse_p[1]) and len(coarse_c[0]) == 76
-    assert rc.metadata["statistics"] == rp.metadata["statistics"]
     # the spring force is not trivially zero and the events reached the parameter
     assert np.abs(rc["s.f1x"]).max() > 1e-3
     beta = rc["a.beta"]
     assert beta[rc.time < 1.2e-3].max() == 0.0 and beta[-1] == -0.5
 
+    system = two_rotors.system(two_rotors.scaled, step_ratios=ratios, order=order)
+    kw = dict(mode=kind, step=1e-5, n_steps=900, extrapolation=extrapolation, buffer_rows=7,
+              decimation=3, record=("a.x", "a.y", "b.x", "s.f1x"))
+    lc = program_run(system, engine="compiled", **kw)
+    lp = program_run(system, engine="python", **kw)
+    assert lc.outcome.reason == lp.outcome.reason == "done"
+    assert lc.flushes == lp.flushes == 42          # 301 rows through a 7-row buffer
+    assert np.array_equal(lc.k, lp.k) and list(lc.k) == list(range(0, 901, 3))
+    assert np.array_equal(lc.values, lp.values)
+    assert np.all(np.isfinite(lc.values)) and np.abs(lc.column("s.f1x")).max() > 1e-3
 
-def test_the_options_change_the_answer(paths):
-    """Guard: the bit-identity test compares runs that really differ between options."""
-    base = run_rotors(paths, "jacobi", "compiled", "linear", {})[0]
-    for kind, ext, ratios in (("jacobi", "none", {}), ("gauss-seidel", "none", {}),
-                              ("jacobi", "linear", {"b": 2})):
-        other = run_rotors(paths, kind, "compiled", ext, ratios)[0]
+
+def test_the_options_change_the_answer(two_rotors, program_run):
+    """Guard: the bit-identity test compares runs that really differ between its cases."""
+    base = run_rotors(two_rotors, "jacobi", "compiled", "linear", {})[0]
+    for kind, ext, ratios, order in (("jacobi", "none", {}, None),
+                                     ("gauss-seidel", "none", {}, None),
+                                     ("jacobi", "linear", {"b": 2}, None),
+                                     ("gauss-seidel", "none", {"b": 2}, None)):
+        other = run_rotors(two_rotors, kind, "compiled", ext, ratios, order)[0]
         assert not np.array_equal(base["a.x"], other["a.x"])
     # Gauss-Seidel interpolates where Jacobi extrapolates: the inputs it leaves in the FMUs differ
-    gs = run_rotors(paths, "gauss-seidel", "compiled", "linear", {})[0]
+    gs = run_rotors(two_rotors, "gauss-seidel", "compiled", "linear", {})[0]
     assert not np.array_equal(base["a.fx"], gs["a.fx"])
+    # the explicit stepping order is another plan of FMI calls
+    plans = []
+    for order in (None, ["a", "b", "s"]):
+        system = two_rotors.system(two_rotors.scaled, order=order)
+        slaves = system.instantiate(0.0, None)
+        try:
+            alg = GaussSeidel(step=1e-5, engine="python")
+            alg.setup(system, slaves)
+            plans.append([alg.phase_entries(0), alg.refresh_entries(0)])
+        finally:
+            free(slaves)
+    assert plans[0] != plans[1]
+    # the program runs differ between modes, rates and extrapolations too
+    kw = dict(engine="compiled", step=1e-5, n_steps=300, record=("a.x", "a.y", "b.x", "s.f1x"))
+    first = program_run(two_rotors.system(two_rotors.scaled), mode="gauss-seidel", **kw)
+    for mode, ratios, extrapolation in (("jacobi", {"b": 2}, "none"),
+                                        ("gauss-seidel", {"b": 2}, "none"),
+                                        ("gauss-seidel", None, "linear")):
+        other = program_run(two_rotors.system(two_rotors.scaled, step_ratios=ratios), mode=mode,
+                            extrapolation=extrapolation, **kw)
+        assert not np.array_equal(first.values, other.values)
 
 
-def chain(paths, source):
+def chain(chain_fmus, source):
+    """``source -> lag``; the blow-up is driven back by the lag (a loop)."""
+    fmu = chain_fmus["blowup_driven" if source == "blowup" else source]
     conns = [(f"{source}.y", "lag.u")] + ([("lag.z", "blowup.u")] if source == "blowup" else [])
-    return System({source: paths[source], "lag": paths["lag"]}, conns)
+    return System({source: fmu, "lag": chain_fmus["lag"]}, conns)
 
 
 @pytest.mark.parametrize("source, function", [("root", "fmi2SetReal"),
                                               ("blowup", "fmi2DoStep")])
 @pytest.mark.parametrize("kind", ["gauss-seidel", "jacobi"])
-def test_failure_mid_run_is_reported_alike_and_keeps_the_rows(paths, source, function, kind):
+def test_failure_mid_run_is_reported_alike_and_keeps_the_rows(chain_fmus, source, function,
+                                                              kind):
     out = {}
     for engine in ("compiled", "python"):
         alg = (GaussSeidel if kind == "gauss-seidel" else Jacobi)(
             step=1e-4, extrapolation="linear", engine=engine)
-        out[engine] = simulate(chain(paths, source), alg, stop_time=0.02,
+        out[engine] = simulate(chain(chain_fmus, source), alg, stop_time=0.02,
                                variables=[f"{source}.y", "lag.z"])
     rc, rp = out["compiled"], out["python"]
     assert rc.metadata["engine"] == "compiled"
@@ -185,8 +215,8 @@ def test_default_engine_falls_back_to_python_with_a_note():
         simulate(mock_system(), Jacobi(step=0.25, engine="compiled"), stop_time=1.0)
 
 
-def test_fmu_slave_exposes_its_handles(paths):
-    slaves = System({"a": paths["lag"]}).instantiate(0.0, None)
+def test_fmu_slave_exposes_its_handles(chain_fmus):
+    slaves = System({"a": chain_fmus["lag"]}).instantiate(0.0, None)
     try:
         s = slaves["a"]
         assert s.fmu is not None and s.component
@@ -197,3 +227,56 @@ def test_fmu_slave_exposes_its_handles(paths):
     finally:
         slaves["a"].free()
     assert slaves["a"].fmu is None and slaves["a"].component is None
+
+
+@pytest.mark.parametrize("mode", ["gauss-seidel", "jacobi"])
+def test_failure_reported_like_master(chain_fmus, mode):
+    """The compiled loop's error report is the one the master's Python loop raises."""
+    comps = {"root": chain_fmus["root"], "lag": chain_fmus["lag"]}
+    conns = [("root.y", "lag.u")]
+    system = System(comps, conns)
+    slaves = system.instantiate(0.0, None)
+    try:
+        alg = (GaussSeidel(step=1e-4, engine="python") if mode == "gauss-seidel"
+               else Jacobi(step=1e-4, engine="python"))
+        alg.setup(system, slaves)
+        alg.initialize()
+        with pytest.raises(SlaveError) as info:
+            alg.advance(0, 100)
+        master = info.value
+    finally:
+        free(slaves)
+    slaves = System(comps, conns).instantiate(0.0, None)
+    try:
+        prog = system_program(system, slaves, mode=mode, step_ticks=alg.step_ticks)
+        loop = fp.make_loop(prog, engine="compiled")
+        loop.refresh()
+        res = loop.run(n_steps=100)
+        message = slaves[res.error.slot].last_message()
+    finally:
+        free(slaves)
+    err = res.error
+    assert res.reason == "error"
+    assert (err.slot, err.function, err.status, err.time, err.k) == \
+        (master.component, master.function, master.status, master.time, master.tick)
+    # the FMU's log message reached the slave through the logger callback from C
+    assert "expected a finite value" in message and message in str(master)
+    assert str(err.slave_error(message)) == str(master)
+
+
+def system_program(system, slaves, *, mode, step_ticks):
+    """The compiled program of the master algorithm ``mode`` set up on ``slaves``."""
+    step = step_ticks / 1e9
+    alg = (GaussSeidel(step=step, engine="python") if mode == "gauss-seidel" else
+           Jacobi(step=step, engine="python"))
+    assert alg.step_ticks == step_ticks
+    alg.setup(system, slaves)
+    try:
+        return fp.master_program(alg, record=())
+    finally:
+        alg.close()
+
+
+def free(slaves):
+    for s in slaves.values():
+        s.free()
