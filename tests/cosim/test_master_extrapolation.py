@@ -149,24 +149,9 @@ from rotorcosim.models.simulate import simulate as simulate_model  # noqa: E402
 
 T_END = 0.04
 K_S = 1.5e5  # N/m
-PARAMS = {"a": {"e": 1.5e-4, "speed": 800.0}, "b": {"e": 0.0, "speed": 800.0}}
-CONNECTIONS = [("a.x", "s.xa"), ("a.y", "s.ya"), ("b.x", "s.xb"), ("b.y", "s.yb"),
-               ("s.fxa", "a.fx"), ("s.fya", "a.fy"), ("s.fxb", "b.fx"), ("s.fyb", "b.fy")]
-
-
-def spring():
-    """Stateless coupling spring between two rotors (direct feedthrough)."""
-    b = ComponentBuilder("spring_ab", description="linear coupling spring")
-    k = b.parameter("k_s", K_S, unit="N/m", bounds=(0, 1e12))
-    xa, ya = b.input("xa", unit="m"), b.input("ya", unit="m")
-    xb, yb = b.input("xb", unit="m"), b.input("yb", unit="m")
-    b.output("fxa", -k * (xa - xb), unit="N")
-    b.output("fya", -k * (ya - yb), unit="N")
-    b.output("fxb", k * (xa - xb), unit="N")
-    b.output("fyb", k * (ya - yb), unit="N")
-    return b.build()
-
-
+#: both rotors at 800 rad/s, b without unbalance, a stiffer coupling spring
+PARAMS = {"a": {"e": 1.5e-4, "speed": 800.0}, "b": {"e": 0.0, "speed": 800.0},
+          "s": {"k": K_S}}
 #: one-way chain: rotor a drives rotor b through a grounded spring on a's displacement
 CHAIN = [("a.x", "s.x"), ("s.f", "b.fx")]
 
@@ -180,34 +165,47 @@ def ground_spring():
     return b.build()
 
 
-SYSTEMS = {"spring": (spring, CONNECTIONS), "chain": (ground_spring, CHAIN)}
+class Systems:
+    """The two-rotor system (conftest.py) with ``PARAMS``, and the one-way chain."""
 
+    def __init__(self, two_rotors):
+        self.two_rotors = two_rotors
+        self.rotor = two_rotors.fmus["jeffcott"]
+        self.chain_spring = fmus.build_fmu(ground_spring())
 
-@pytest.fixture(scope="module")
-def paths():
-    return {"rotor": fmus.build_fmu(jeffcott(), n_substeps=8), "spring": fmus.build_fmu(spring()),
-            "chain": fmus.build_fmu(ground_spring())}
+    def system(self, key):
+        if key == "spring":
+            return self.two_rotors.system(parameters=PARAMS)
+        params = {c: p for c, p in PARAMS.items() if c != "s"}
+        return System({"a": self.rotor, "b": self.rotor, "s": self.chain_spring}, CHAIN,
+                      parameters=params)
 
-
-@pytest.fixture(scope="module")
-def reference():
-    """Monolithic solutions of both systems: the same components composed, CVODES."""
-    out = {}
-    t = np.linspace(0.0, T_END, 401)
-    params = {f"{c}.{k}": v for c, ps in PARAMS.items() for k, v in ps.items()}
-    for key, (factory, conns) in SYSTEMS.items():
-        mono = compose(f"two_rotors_{key}", {"a": jeffcott(), "b": jeffcott(), "s": factory()},
-                       conns)
+    def reference(self, key, t):
+        """``(a.x, b.x)`` of the monolithic model: the same components composed, CVODES."""
+        if key == "spring":
+            return self.two_rotors.monolithic(t, parameters=PARAMS)
+        mono = compose("two_rotors_chain", {"a": jeffcott(), "b": jeffcott(),
+                                            "s": ground_spring()}, CHAIN)
+        params = {f"{c}.{k}": v for c, ps in PARAMS.items() if c != "s" for k, v in ps.items()}
         res = simulate_model(mono, t, parameters=params, rtol=1e-12, atol=1e-16)
-        out[key] = (t, res.output("a.x"), res.output("b.x"))
-    return out
+        return res.output("a.x"), res.output("b.x")
 
 
-def deviation(paths, reference, alg, key="spring"):
-    conns = SYSTEMS[key][1]
-    s = System({"a": paths["rotor"], "b": paths["rotor"], "s": paths[key]}, conns,
-               parameters=PARAMS)
-    res = simulate(s, alg, stop_time=T_END, variables=["a.x", "b.x"], interval=1e-4)
+@pytest.fixture(scope="module")
+def systems(two_rotors):
+    return Systems(two_rotors)
+
+
+@pytest.fixture(scope="module")
+def reference(systems):
+    """Monolithic solutions of both systems."""
+    t = np.linspace(0.0, T_END, 401)
+    return {key: (t, *systems.reference(key, t)) for key in ("spring", "chain")}
+
+
+def deviation(systems, reference, alg, key="spring"):
+    res = simulate(systems.system(key), alg, stop_time=T_END, variables=["a.x", "b.x"],
+                   interval=1e-4)
     assert not res.partial, res.error
     t, xa, xb = reference[key]
     assert np.array_equal(res.time, t) or np.allclose(res.time, t, rtol=0, atol=1e-15)
@@ -219,20 +217,20 @@ def slope(steps, errs):
     return float(np.polyfit(np.log(steps), np.log(errs), 1)[0])
 
 
-def test_the_fmus_declare_can_interpolate_inputs(paths):
+def test_the_fmus_declare_can_interpolate_inputs(systems):
     from rotorcosim.cosim.slaves import FmuSlave
 
-    assert can_interpolate_inputs(FmuSlave(paths["rotor"], "a"))
+    assert can_interpolate_inputs(FmuSlave(systems.rotor, "a"))
 
 
 @pytest.mark.parametrize("kind,key", [("jacobi", "spring"), ("gauss-seidel", "chain")])
-def test_extrapolation_raises_the_accuracy_order_from_one_to_two(paths, reference, kind, key):
+def test_extrapolation_raises_the_accuracy_order_from_one_to_two(systems, reference, kind, key):
     """Two Jeffcott rotor FMUs coupled through a spring FMU (direct feedthrough), Jacobi;
     a one-way chain, Gauss-Seidel (b's input is interpolated between a's last outputs)."""
     steps = np.array([1e-4, 5e-5, 2.5e-5, 1.25e-5])
     cls = Jacobi if kind == "jacobi" else GaussSeidel
-    zoh = np.array([deviation(paths, reference, cls(step=h), key) for h in steps])
-    lin = np.array([deviation(paths, reference, cls(step=h, extrapolation="linear"), key)
+    zoh = np.array([deviation(systems, reference, cls(step=h), key) for h in steps])
+    lin = np.array([deviation(systems, reference, cls(step=h, extrapolation="linear"), key)
                     for h in steps])
     s0, s1 = slope(steps, zoh), slope(steps, lin)
     print(f"{kind} ({key}): zero-order hold errors {zoh} (slope {s0:.3f}); linear "

@@ -4,7 +4,8 @@ Short runs of the Fig. 9 scenario (rotor, AMB and TDB FMUs) with the
 scenario's own master (Jacobi with linear input extrapolation), with
 Gauss-Seidel and a zero-order hold, and across the actuation event at
 0.15 s; every recorded column must be identical (``np.array_equal``) between
-``engine="compiled"`` and ``engine="python"``.
+``engine="compiled"`` and ``engine="python"`` (the check of the two-rotor
+system in tests/cosim/test_engine.py, on the paper's system).
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import dataclasses
 import io
 
 import numpy as np
+import pytest
 
 from rotorcosim.cosim.progress import ProgressBar
 from rotorcosim.cosim.run import execute_scenario
@@ -30,37 +32,19 @@ def both(scn, **kw):
     return {e: execute_scenario(scn, quiet=True, engine=e, **kw) for e in ("compiled", "python")}
 
 
-def assert_same_bits(runs):
-    rc, rp = runs["compiled"], runs["python"]
-    assert rc.metadata["engine"] == "compiled" and rp.metadata["engine"] == "python"
-    assert not rc.partial and not rp.partial
-    assert rc.names == rp.names and np.array_equal(rc.time, rp.time)
-    for j, name in enumerate(rc.names):
-        assert np.array_equal(rc.values[:, j], rp.values[:, j]), name
-    assert rc.metadata["statistics"] == rp.metadata["statistics"]
-
-
-def test_scenario_master_jacobi_linear_is_bit_identical():
-    runs = both(fig9(0.02))
+def _initial_impact(runs):
     assert runs["compiled"].metadata["algorithm_options"]["extrapolation"] == "linear"
-    assert_same_bits(runs)
     f = runs["compiled"]["tdb.f_normal"]
     assert len(f) == 2001 and f.max() > 100.0          # the initial impact happened
 
 
-def test_gauss_seidel_zero_order_hold_is_bit_identical():
-    runs = both(fig9(0.02, algorithm="gauss-seidel", extrapolation="none"))
-    assert_same_bits(runs)
+def _another_master_differs(runs):
     # a different master really gives different numbers (the test compares something)
     other = execute_scenario(fig9(0.02), quiet=True)
     assert not np.array_equal(other["rotor.x_tdb"], runs["compiled"]["rotor.x_tdb"])
 
 
-def test_event_inside_the_run_is_bit_identical_and_lands_on_its_tick():
-    scn = fig9(0.16)
-    assert [e.time for e in scn.events] == [0.15]
-    runs = both(scn)
-    assert_same_bits(runs)
+def _event_on_its_tick(runs):
     # the actuation changes nothing before its tick and something after it
     quiet = execute_scenario(fig9(0.16, events=False), quiet=True)
     k = 15000
@@ -68,6 +52,25 @@ def test_event_inside_the_run_is_bit_identical_and_lands_on_its_tick():
     assert with_event.time[k] == 0.15
     assert np.array_equal(with_event.values[:k], quiet.values[:k])
     assert not np.array_equal(with_event.values[k + 1:], quiet.values[k + 1:])
+
+
+#: (stop time, experiment options, events expected in the run, the case's own check)
+CASES = [
+    pytest.param(0.02, {}, [], _initial_impact, id="scenario-master-jacobi-linear"),
+    pytest.param(0.02, {"algorithm": "gauss-seidel", "extrapolation": "none"}, [],
+                 _another_master_differs, id="gauss-seidel-zero-order-hold"),
+    pytest.param(0.16, {}, [0.15], _event_on_its_tick, id="event-inside-the-run"),
+]
+
+
+@pytest.mark.parametrize("stop, experiment, event_times, check", CASES)
+def test_compiled_engine_gives_the_same_bits(assert_same_bits, stop, experiment, event_times,
+                                             check):
+    scn = fig9(stop, **experiment)
+    assert [e.time for e in scn.events] == event_times
+    runs = both(scn)
+    assert_same_bits(runs["compiled"], runs["python"])
+    check(runs)
 
 
 def test_progress_bar_and_output_interval_with_the_compiled_engine():
