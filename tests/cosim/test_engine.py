@@ -25,6 +25,7 @@ from rotorcosim.cosim.loading import load_scenario
 from mock_slave import MockSlave
 from rotorcosim.cosim.slaves import SlaveError
 from rotorcosim.cosim.system import System
+
 # every connected output, inputs of interpolating FMUs (read from the FMU after its
 # step), an unconnected output of a 2-step component and a parameter changed by an event
 RECORDED = ["a.x", "a.y", "b.x", "b.y", "s.f1x", "s.f1y", "s.f2x", "s.f2y", "s.x1", "a.fx",
@@ -40,10 +41,10 @@ CASES += [pytest.param("gauss-seidel", ["a", "b", "s"], "none", ratios, id=f"ord
           for rate, ratios in (("single-rate", {}), ("multi-rate", MULTI_RATE))]
 
 
-def master(kind, engine, extrapolation, **options):
+def master(kind, engine, extrapolation):
     if kind == "gauss-seidel":
-        return GaussSeidel(step=1e-5, extrapolation=extrapolation, engine=engine, **options)
-    return Jacobi(step=1e-5, extrapolation=extrapolation, engine=engine, **options)
+        return GaussSeidel(step=1e-5, extrapolation=extrapolation, engine=engine)
+    return Jacobi(step=1e-5, extrapolation=extrapolation, engine=engine)
 
 
 class Sampler(Observer):
