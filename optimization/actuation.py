@@ -258,55 +258,86 @@ class ActuationResult:
         return self.assessment.recovers
 
 
-def _nlp(ap: ActuationProblem, actuators: Actuators, angles: np.ndarray, u_bounce: float,
-         weights: tuple[float, float]):
+def recovery_block(ap: ActuationProblem, act, angles: np.ndarray, u_bounce: float,
+                   *, tag: str = "", counter: bool = True) -> dict[str, Any]:
+    """The constraints "no trapped mode of ``ap`` exists under ``act``" of the NLP.
+
+    ``act``: the physical actuation ``(x_c, y_c, F_x, F_y)`` (m, N) as a CasADi
+    expression of the decision variables; ``counter``: whether the counter-force
+    is used. Returns ``{"z", "lbz", "ubz", "cons"}``: the block's own variables
+    (penetrations ``s_j`` at ``angles``, orbit A in ``c_rb``) with their
+    bounds, and its constraints as ``(expression, lower, upper)``:
+    normal balance, tangential deficit ``>= existence_margin``, orbit A and its
+    gap, the AMB current budget and, where trapped bounce orbits exist
+    (``u_bounce`` finite), the effective-unbalance bound. The single-model NLP
+    has one block; :mod:`.robust` has one per model and probe, all sharing ``act``.
+    """
     p, lim = ap.problem, ap.limits
-    eps_max, f_max = ap.max_whirl_amplitude, ap.max_counter_force
+    f_max = ap.max_counter_force
     u0 = p.unbalance_force
     M = len(angles)
-    x = ca.MX.sym("x", 4)  # scaled (x_c, y_c) / eps_max, (F_x, F_y) / F_max
-    s = ca.MX.sym("s", M)
-    wA = ca.MX.sym("wA", 2)  # orbit A / c_rb
-    use_t = actuators in ("tdb", "both")
-    use_f = actuators in ("amb", "both")
-    act = ca.vertcat(x[0] * eps_max * use_t, x[1] * eps_max * use_t,
-                     x[2] * f_max * use_f, x[3] * f_max * use_f)
-    bal = rub_balance_function(ap)
-    orbit = _orbit_function(ap)
-    balm = bal.map(M)
-    out = balm(ca.DM(angles).T, s.T, ca.repmat(act, 1, M))
-    N, tau = out[0].T, out[1].T
-    g, lbg, ubg = [], [], []
+    s = ca.MX.sym(f"s{tag}", M)
+    wA = ca.MX.sym(f"wA{tag}", 2)  # orbit A / c_rb
+    out = rub_balance_function(ap).map(M)(ca.DM(angles).T, s.T, ca.repmat(act, 1, M))
+    cons = []
 
     def add(expr, lo, hi):
-        n = int(expr.numel())
-        g.append(expr)
-        lbg.extend([lo] * n)
-        ubg.extend([hi] * n)
+        cons.append((expr, lo, hi))
 
-    add(N, 0.0, 0.0)                                  # normal balance at each angle
-    add(tau, lim.existence_margin, math.inf)          # no rub: tangential deficit
-    add(orbit(wA * p.c_rb, act), 0.0, 0.0)            # orbit A under the actuation
+    add(out[0].T, 0.0, 0.0)                           # normal balance at each angle
+    add(out[1].T, lim.existence_margin, math.inf)     # no rub: tangential deficit
+    add(_orbit_function(ap)(wA * p.c_rb, act), 0.0, 0.0)   # orbit A under the actuation
     rel = wA - _cmul(ap.drive.ring_gain, act[0:2]) / p.c_rb
     add(ca.sumsqr(rel), -math.inf, (1.0 - lim.orbit_gap_margin / p.c_rb)**2)
-    if use_t:
-        add(x[0]**2 + x[1]**2, -math.inf, 1.0)       # stroke and rotor/AMB gap
     fb = _cmul(ap.amb.feedback_current, wA * p.c_rb)
     budget = (ap.weight + ap.amb.current_gain * ca.sqrt(ca.sumsqr(fb) + 1e-12)
-              + f_max * ca.sqrt(x[2]**2 + x[3]**2 + 1e-12) * use_f) / lim.amb_force
+              + (ca.sqrt(ca.sumsqr(act[2:4]) + (1e-6 * f_max)**2) if counter else 0.0)
+              ) / lim.amb_force
     add(budget, -math.inf, 1.0)                       # AMB current budget
     if math.isfinite(u_bounce):
         za = ap.amb.dynamic_stiffness - p.m_r * p.speed**2
         ue = (_c(ap.unbalance) + _cmul(ap.amb.counter_force_gain, act[2:4])
               - _cmul(za * ap.drive.ring_gain, act[0:2])) / u0
         add(ca.sumsqr(ue), -math.inf, ((1.0 - lim.bounce_margin) * u_bounce / u0)**2)
-    effort = use_t * weights[0] * (x[0]**2 + x[1]**2) + use_f * weights[1] * (x[2]**2 + x[3]**2)
-    z = ca.vertcat(x, s, wA)
-    nlp = {"x": z, "f": effort, "g": ca.vertcat(*g)}
     # s >= 0: penetration (Hertz) or normal force (rigid); orbit A within 10 c_rb
-    lbx = [-1.0 if use_t else 0.0] * 2 + [-1.0 if use_f else 0.0] * 2 + [0.0] * M + [-10.0] * 2
-    ubx = [1.0 if use_t else 0.0] * 2 + [1.0 if use_f else 0.0] * 2 + [math.inf] * M + [10.0, 10.0]
-    return nlp, np.array(lbx), np.array(ubx), np.array(lbg), np.array(ubg)
+    return {"z": ca.vertcat(s, wA), "lbz": [0.0] * M + [-10.0] * 2,
+            "ubz": [math.inf] * M + [10.0] * 2, "cons": cons}
+
+
+def stack_constraints(cons) -> tuple[Any, np.ndarray, np.ndarray]:
+    """``(g, lbg, ubg)`` of a list of ``(expression, lower, upper)``."""
+    lbg, ubg = [], []
+    for expr, lo, hi in cons:
+        n = int(expr.numel())
+        lbg.extend([lo] * n)
+        ubg.extend([hi] * n)
+    return ca.vertcat(*[c[0] for c in cons]), np.array(lbg), np.array(ubg)
+
+
+def block_start(ap: ActuationProblem, act0: Actuation, angles) -> np.ndarray:
+    """Start values of a :func:`recovery_block`'s variables for the actuation ``act0``."""
+    wA0 = contact_free_orbit(ap, act0) / ap.problem.c_rb
+    return np.concatenate([np.full(len(angles), _s_start(ap)), [wA0.real, wA0.imag]])
+
+
+def _nlp(ap: ActuationProblem, actuators: Actuators, angles: np.ndarray, u_bounce: float,
+         weights: tuple[float, float]):
+    eps_max, f_max = ap.max_whirl_amplitude, ap.max_counter_force
+    x = ca.MX.sym("x", 4)  # scaled (x_c, y_c) / eps_max, (F_x, F_y) / F_max
+    use_t = actuators in ("tdb", "both")
+    use_f = actuators in ("amb", "both")
+    act = ca.vertcat(x[0] * eps_max * use_t, x[1] * eps_max * use_t,
+                     x[2] * f_max * use_f, x[3] * f_max * use_f)
+    b = recovery_block(ap, act, angles, u_bounce, counter=use_f)
+    cons = list(b["cons"])
+    if use_t:                                         # stroke and rotor/AMB gap
+        cons.insert(4, (x[0]**2 + x[1]**2, -math.inf, 1.0))
+    g, lbg, ubg = stack_constraints(cons)
+    effort = use_t * weights[0] * (x[0]**2 + x[1]**2) + use_f * weights[1] * (x[2]**2 + x[3]**2)
+    nlp = {"x": ca.vertcat(x, b["z"]), "f": effort, "g": g}
+    lbx = [-1.0 if use_t else 0.0] * 2 + [-1.0 if use_f else 0.0] * 2 + b["lbz"]
+    ubx = [1.0 if use_t else 0.0] * 2 + [1.0 if use_f else 0.0] * 2 + b["ubz"]
+    return nlp, np.array(lbx), np.array(ubx), lbg, ubg
 
 
 def _violating_minima(ap: ActuationProblem, act: Actuation, n: int, rel_tol: float):

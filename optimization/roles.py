@@ -58,7 +58,7 @@ __all__ = ["RoleError", "ControllerPorts", "ScenarioRoles", "scenario_roles",
 
 ScenarioLike = Any  # str | os.PathLike | Scenario
 _KEYS = ("rotor", "tdb", "amb", "controller", "actuator", "actuators", "max_control_current",
-         "identification")
+         "identification", "uncertainty")
 
 
 class RoleError(ComponentError):
