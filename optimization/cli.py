@@ -4,6 +4,7 @@
 
     rotorcosim optimize trapped-mode [SCENARIO] [--out DIR] [--actuators tdb|amb|both]
                                      [--workers N | --scheduler ADDRESS]
+                                     [--robust [--robust-margin M] [--robust-phase-window DEG]]
     rotorcosim optimize schedule [SCENARIO] [--out DIR] [--horizon S] [--segments K]
 
 ``SCENARIO`` (default ``fig9``) provides the rotor, AMB and TDB data and the
@@ -12,8 +13,9 @@ actuation time; the optimized actuation is written into a copy of it
 ``runs/<scenario>-schedule``), co-simulated, and everything is summarized in
 ``optimization.json`` / ``schedule.json`` (written atomically).
 
-Exit status: 0 done (and, unless ``--no-verify``, the co-simulation recovered);
-1 the co-simulation did not recover; 2 invalid input or no converged optimum.
+Exit status: 0 done (and, unless ``--no-verify``, the co-simulation recovered;
+with ``--robust``: every variant recovered from the robust actuation); 1 it did
+not recover; 2 invalid input, no converged optimum or an uncoverable variant.
 """
 
 from __future__ import annotations
@@ -128,13 +130,16 @@ def _check_actuators(roles, actuators: str) -> None:
 def trapped_mode_report(scenario="fig9", *, actuators: str = "tdb",
                         amb_model: str = "describing-function", verify: bool = True,
                         out_dir: str | Path | None = None, limits=None,
-                        progress=None, client=None) -> dict[str, Any]:
+                        progress=None, client=None, robust=None) -> dict[str, Any]:
     """Trapped modes of the scenario's system, least-effort actuation, co-simulated check.
 
     Returns the content of ``optimization.json``; with ``out_dir`` also writes
     ``optimized.toml`` there. ``progress``: a callable taking one line per stage.
     ``client``: a ``distributed.Client`` whose workers solve the multi-start and
     run the verification (:mod:`.distributed`); ``None``: all here.
+    ``robust``: :class:`~.robust_verify.RobustSettings` to add the robust
+    actuation over the scenario's ``[optimization.uncertainty]`` variants and
+    its co-simulated margins (``robustness``; ``robust.toml`` in ``out_dir``).
 
     Example
     -------
@@ -208,8 +213,27 @@ def trapped_mode_report(scenario="fig9", *, actuators: str = "tdb",
         say(f"verification: co-simulating {scn.name} with the optimized actuation")
         v = verify_actuation(opt.actuation, roles, run=run)
         report["verification"] = {**v.as_dict(), "scenario_file": "optimized.toml"}
+    if robust is not None:
+        _robust(report, roles, actuators, robust, amb_model=amb_model, limits=limits,
+                out_dir=out_dir, verify=verify, client=client, starts_map=starts_map, say=say)
     report["wall_time_s"] = time.perf_counter() - t0
     return report
+
+
+def _robust(report, roles, actuators, settings, *, out_dir, **kw) -> None:
+    """``report["robustness"]`` and ``robust.toml`` (:func:`~.robust_verify.robust_section`)."""
+    import tempfile
+
+    from .robust_verify import robust_section
+    from .verify import actuation_scenario, write_scenario
+
+    with tempfile.TemporaryDirectory() as tmp:
+        where = Path(out_dir) if out_dir is not None else Path(tmp)
+        sec, a = robust_section(roles, actuators, settings, out_dir=where, **kw)
+    if out_dir is not None:
+        write_scenario(Path(out_dir) / "robust.toml",
+                       actuation_scenario(a, roles, name=f"{roles.scenario.name}_robust"))
+    report["robustness"] = sec
 
 
 def schedule_report(scenario="fig9", *, options=None, verify: bool = True,
@@ -311,6 +335,7 @@ def add_optimize_parser(subparsers) -> Any:
     where.add_argument("--scheduler", default=None, metavar="ADDRESS",
                        help="... on the workers of this Dask scheduler (tcp://host:port); "
                             "they need rotorcosim installed, nothing else shared")
+    _robust_arguments(t)
     common.append(t)
     s = sub.add_parser("schedule", help="actuation time schedule (multiple shooting)",
                        description="Start, ramp and segment amplitudes/phases after the "
@@ -387,15 +412,76 @@ def main_optimize(args) -> int:
     if "verification" in report:
         v = report["verification"]
         print(f"  co-simulation: recovered={v['recovered']} last contact {v['last_contact_s']} s")
-        return 0 if v["recovered"] else 1
+    rob = report.get("robustness")
+    if rob is not None:
+        a = rob["actuation"]
+        print(f"  robust: whirl {a['tdb_whirl_amplitude_m']:.4g} m at "
+              f"{math.degrees(a['tdb_whirl_phase_rad']):.2f} deg, counter-force "
+              f"{a['amb_counter_force_N']:.4g} N (robust.toml)")
+        for m in rob.get("variants", []):
+            w = m["phase_window_deg"]
+            print(f"    {m['name']}: recovered={m['recovered']} amplitude margin "
+                  f"{m['amplitude_margin']} phase window "
+                  f"{'-' if w is None else f'{w[0]:.1f}..{w[1]:.1f} deg'}")
+        if "all_recovered" in rob:
+            print(f"  robust: all recovered={rob['all_recovered']} margins met="
+                  f"{rob['margins_met']}")
+            return 0 if rob["all_recovered"] else 1
+        return 0
+    if "verification" in report:
+        return 0 if report["verification"]["recovered"] else 1
     return 0
+
+
+def _robust_arguments(t) -> None:
+    """``--robust`` and its settings on the ``trapped-mode`` parser."""
+    g = t.add_argument_group("robust actuation over [optimization.uncertainty]")
+    g.add_argument("--robust", action="store_true",
+                   help="also find the least actuation that recovers in every variant of the "
+                        "scenario's uncertainty set, and co-simulate its margins")
+    g.add_argument("--robust-margin", type=float, default=1.2, metavar="M",
+                   help="amplitude factor: each variant must also recover at 1/M of the "
+                        "answer (default 1.2)")
+    g.add_argument("--robust-phase-window", type=float, default=30.0, metavar="DEG",
+                   help="each variant must also recover with the phase turned by DEG/2 "
+                        "either way (default 30)")
+    g.add_argument("--robust-amplitudes", default="0.6:1:9", metavar="SPEC",
+                   help="verification grid: amplitude factors, START:STOP:N or v1,v2,... "
+                        "(default 0.6:1:9; 1 is added)")
+    g.add_argument("--robust-phases", default="-50:50:11", metavar="SPEC",
+                   help="verification grid: phase offsets in degrees (default -50:50:11; 0 "
+                        "is added)")
+
+
+def _robust_settings(args):
+    """:class:`~.robust_verify.RobustSettings` of the parsed ``--robust-*`` options."""
+    from ..cosim.sweep.grid import SweepError, _parse_values
+    from ..models.component import ComponentError
+    from .robust import probes
+    from .robust_verify import RobustSettings
+
+    probes(args.robust_margin, args.robust_phase_window)   # checks both
+    grid = {}
+    for opt, spec in (("--robust-amplitudes", args.robust_amplitudes),
+                      ("--robust-phases", args.robust_phases)):
+        try:
+            grid[opt] = _parse_values(opt, spec)
+        except SweepError as exc:
+            raise ComponentError(f"{opt} {spec}: {str(exc).split(': ', 1)[-1]}") from None
+    if any(not f > 0 for f in grid["--robust-amplitudes"]):
+        raise ComponentError(f"--robust-amplitudes {args.robust_amplitudes}: expected factors "
+                             f"> 0, found {list(grid['--robust-amplitudes'])}")
+    return RobustSettings(margin=args.robust_margin, phase_window_deg=args.robust_phase_window,
+                          factors=grid["--robust-amplitudes"],
+                          offsets_deg=grid["--robust-phases"])
 
 
 def _trapped_mode(args, scn, **kw) -> dict[str, Any]:
     """``trapped_mode_report`` here, or with a client of ``--workers`` / ``--scheduler``."""
     from ..models.component import ComponentError
 
-    kw.update(actuators=args.actuators, amb_model=args.amb_model)
+    kw.update(actuators=args.actuators, amb_model=args.amb_model,
+              robust=_robust_settings(args) if getattr(args, "robust", False) else None)
     workers, address = getattr(args, "workers", None), getattr(args, "scheduler", None)
     if workers is None and address is None:
         return trapped_mode_report(scn, **kw)
