@@ -212,7 +212,7 @@ def test_robust_command_reports_margins_per_variant(tmp_path):
         assert set(v) >= {"name", "recovered", "last_contact_s", "amplitude_margin",
                           "phase_window_deg"}
         assert (out / v["heat_map"]).stat().st_size > 1000
-        rows = (out / "sweeps" / v["name"].replace("=", "=") / "sweep.csv").read_text()
+        rows = (out / "sweeps" / Path(v["heat_map"]).stem / "sweep.csv").read_text()
         assert rows.count("\n") == 1 + 9
         if v["recovered"]:
             lo, hi = v["phase_window_deg"]
