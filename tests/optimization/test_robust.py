@@ -227,3 +227,34 @@ def test_robust_command_reports_margins_per_variant(tmp_path):
     assert direct.recovered == rob["variants"][1]["recovered"]
     assert direct.last_contact_s == pytest.approx(rob["variants"][1]["last_contact_s"],
                                                   abs=1e-12)
+
+
+@pytest.mark.slow
+def test_an_uncoverable_set_exits_2_naming_the_variant(tmp_path, capsys):
+    path = _scenario(tmp_path, '"amb.pole_model" = ["independent", "horseshoe"]')
+    rc = _main(["optimize", "trapped-mode", str(path), "--out", str(tmp_path / "out"),
+                "--quiet", "--robust", "--robust-margin", "1", "--robust-phase-window", "0",
+                "--max-whirl-amplitude", "6.5e-5"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1
+    assert "variant 'amb.pole_model=horseshoe' cannot be covered" in err[0]
+    assert "whirl amplitude <= 6.5e-05 m" in err[0]
+    assert not (tmp_path / "out" / "optimization.json").exists()
+
+
+@pytest.mark.slow
+def test_start_phases_share_a_model_and_are_each_co_simulated(tmp_path):
+    from rotorcosim.optimization.robust_verify import RobustSettings, robust_section
+
+    path = _scenario(tmp_path, '"amb.pole_model" = ["independent"]\nstart_phases = 2')
+    roles = scenario_roles(path)
+    sec, act = robust_section(roles, "tdb", RobustSettings(1.0, 0.0, (1.0,), (0.0,), 0),
+                              amb_model="describing-function", out_dir=tmp_path / "out")
+    assert sec["optimizer"]["blocks"] == 1 and len(sec["predicted"]) == 1
+    assert [v["name"] for v in sec["variants"]] == [
+        "amb.pole_model=independent start=0deg", "amb.pole_model=independent start=180deg"]
+    csv = (tmp_path / "out" / "sweeps" / "amb.pole_model=independent_start=180deg" /
+           "sweep.json").read_text()
+    assert "time = 0.15314" in json.loads(csv)["scenario_text"]
+    lc = [v["last_contact_s"] for v in sec["variants"]]
+    assert lc[0] != lc[1]            # another start state, another run
