@@ -28,7 +28,14 @@ recovery conditions of the optimizer do not depend on the start, so these
 variants enter the co-simulated verification only.
 
 The variants are the Cartesian product of all lists, the first key varying
-slowest and the start phase fastest. Each variant is the scenario's own text
+slowest and the start phase fastest; or, instead of lists, an explicit list::
+
+    [optimization.uncertainty]
+    variants = [{ "amb.pole_model" = "horseshoe", "tdb.contact_stiffness" = { factor = 2.0 } },
+                { "tdb.friction_coefficient" = { value = 0.08 } }]
+
+(each entry a table of single values: an option value, ``{ factor = x }`` or
+``{ value = x }``; ``start_phases`` applies to each). Each variant is the scenario's own text
 with its values written in: the optimizer builds its model from it
 (:func:`~.roles.problem_from_scenario`) and the verification co-simulates it.
 
@@ -207,7 +214,7 @@ def _axes(scn, table) -> tuple[list, int]:
     """Per key ``(key, labels, changes)``; ``changes`` are ``("build"|"parameters", comp, {..})``."""
     axes = []
     for key, raw in table.items():
-        if key == "start_phases":
+        if key in ("start_phases", "variants"):
             continue
         if not _KEYS_RE.match(key):
             raise _err(scn, key, "expected a key '<component>.<option or parameter>' or "
@@ -224,6 +231,38 @@ def _axes(scn, table) -> tuple[list, int]:
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
         raise _err(scn, "start_phases", f"expected an integer >= 1, found {n!r}")
     return axes, n
+
+
+def _combinations(scn, table, axes) -> list[tuple[dict, list]]:
+    """``(settings, changes)`` per variant: the product of the axes, or the explicit list."""
+    import itertools
+
+    if "variants" not in table:
+        return [({a[0]: a[1][i] for a, i in zip(axes, combo)},
+                 [a[2][i] for a, i in zip(axes, combo)])
+                for combo in itertools.product(*[range(len(a[1])) for a in axes])]
+    entries = table["variants"]
+    if axes:
+        raise _err(scn, "variants", f"expected either lists to combine or an explicit list of "
+                                    f"variants, found both (and {[a[0] for a in axes]})")
+    if not isinstance(entries, list) or not entries or not all(
+            isinstance(e, dict) and e for e in entries):
+        raise _err(scn, "variants", f"expected a non-empty array of tables, found {entries!r}")
+    out = []
+    for j, entry in enumerate(entries):
+        one = {}
+        for key, v in entry.items():
+            if isinstance(v, dict) and len(v) == 1 and next(iter(v)) in ("factor", "value"):
+                one[key] = {next(iter(v)) + "s": [next(iter(v.values()))]}
+            elif isinstance(v, (str, bool)):
+                one[key] = [v]
+            else:
+                raise _err(scn, f"variants[{j}].{key}", f"expected a model option value or "
+                                                        f"{{ factor = x }} / {{ value = x }}, "
+                                                        f"found {v!r}")
+        single, _n = _axes(scn, one)
+        out.append(({a[0]: a[1][0] for a in single}, [a[2][0] for a in single]))
+    return out
 
 
 def _start_shift(scn, k: int, n: int, rotor: str) -> float:
@@ -263,8 +302,6 @@ def uncertainty_set(scenario) -> UncertaintySet:
         A key that names no component, option or parameter, a value the
         component rejects, or a malformed list (one line naming the key).
     """
-    import itertools
-
     from ..cosim.scenario import ScenarioError, parse_scenario
 
     from .roles import load, scenario_roles
@@ -281,9 +318,7 @@ def uncertainty_set(scenario) -> UncertaintySet:
                 f"{own}.controller.counter_force_amplitude",
                 f"{roles.controller}.counter_force_amplitude"}
     variants = []
-    for combo in itertools.product(*[range(len(a[1])) for a in axes]):
-        settings = {a[0]: a[1][i] for a, i in zip(axes, combo)}
-        changes = [a[2][i] for a, i in zip(axes, combo)]
+    for settings, changes in _combinations(scn, table, axes):
         base = " ".join(f"{k}={v}" for k, v in settings.items()) or "nominal"
         for k in range(n):
             name = base + (f" start={360.0 * k / n:g}deg" if n > 1 else "")
@@ -296,4 +331,5 @@ def uncertainty_set(scenario) -> UncertaintySet:
                 raise _err(scn, base, f"the variant is not a valid scenario: "
                                       f"{' '.join(str(exc).split())}") from None
             variants.append(Variant(name, dict(settings), vs, k, base))
-    return UncertaintySet(tuple(variants), tuple(a[0] for a in axes), n)
+    keys = tuple(dict.fromkeys(k for v in variants for k in v.settings))
+    return UncertaintySet(tuple(variants), keys, n)

@@ -78,6 +78,21 @@ def test_values_and_ranges_of_a_parameter(tmp_path):
     assert mus == pytest.approx([0.04, 0.05, 0.06]) and es == pytest.approx([0.8 * 1.5e-4] * 3)
 
 
+def test_an_explicit_list_of_variants(tmp_path):
+    u = uncertainty_set(_scenario(tmp_path, 'variants = [\n'
+                                            '  { "amb.pole_model" = "horseshoe", '
+                                            '"tdb.contact_stiffness" = { factor = 2.0 } },\n'
+                                            '  { "tdb.friction_coefficient" = { value = 0.08 } }]'))
+    assert [v.name for v in u.variants] == [
+        "amb.pole_model=horseshoe tdb.contact_stiffness=x2", "tdb.friction_coefficient=0.08"]
+    assert u.keys == ("amb.pole_model", "tdb.contact_stiffness", "tdb.friction_coefficient")
+    a, b = (v.scenario for v in u.variants)
+    assert a.components["amb"].build["pole_model"] == "horseshoe"
+    assert b.components["amb"].build["pole_model"] == "independent"     # the scenario's own
+    assert problem_from_scenario(b).problem.mu == 0.08
+    assert problem_from_scenario(a).problem.mu == 0.05
+
+
 @pytest.mark.parametrize("table, words", [
     ('"rotr.speed" = { factors = [1.0] }', ["rotr.speed", "expected a component", "'rotr'"]),
     ('"tdb.stiffnes" = { factors = [1.0] }', ["tdb.stiffnes", "expected a parameter",
@@ -91,6 +106,11 @@ def test_values_and_ranges_of_a_parameter(tmp_path):
                                                          "START:STOP:N", "'1:2'"]),
     ('"tdb.friction_coefficient" = [0.1]', ["tdb.friction_coefficient", "model option"]),
     ("start_phases = 0", ["start_phases", "integer >= 1", "found 0"]),
+    ("variants = []", ["variants", "non-empty array of tables"]),
+    ('"amb.pole_model" = ["coupled"]\nvariants = [{ "amb.pole_model" = "horseshoe" }]',
+     ["variants", "found both", "amb.pole_model"]),
+    ('variants = [{ "tdb.friction_coefficient" = [0.1] }]',
+     ["variants[0].tdb.friction_coefficient", "{ factor = x }"]),
 ])
 def test_bad_tables_give_one_line_naming_the_key(tmp_path, table, words):
     with pytest.raises(UncertaintyError) as exc:
