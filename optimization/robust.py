@@ -258,7 +258,9 @@ def _solve(names, problems, actuators, prb, options, starts_map, stats):
             if good:
                 ok.append((z, f))
         if not ok:
-            return None if best is None else (act, best[1], angles)
+            if best is None:
+                return None
+            break
         best = min(ok, key=lambda r: r[1])
         act = Actuation.from_vector(np.concatenate([best[0][:2] * eps_max,
                                                     best[0][2:4] * f_max])).clipped(eps_max,
@@ -273,7 +275,9 @@ def _solve(names, problems, actuators, prb, options, starts_map, stats):
                     added = True
         if not added:
             break
-    return act, best[1], angles
+    n_cons = sum(2 * len(angles[v][k]) + 4 + math.isfinite(u_b[v])
+                 for v in range(len(problems)) for k in range(len(prb)))
+    return act, best[1], angles, n_cons + (actuators != "amb")
 
 
 def _diagnose(names, problems, actuators, prb, options, margin, window) -> RobustInfeasible:
@@ -339,9 +343,8 @@ def optimize_robust(models: Sequence[tuple[str, ActuationProblem]], *,
     out = _solve(names, problems, actuators, prb, options, starts_map, stats)
     if out is None:
         raise _diagnose(names, problems, actuators, prb, options, margin, phase_window_deg)
-    act, effort, angles = out
+    act, effort, _angles, n_cons = out
     checks = _check(names, problems, prb, act, int(options.check_angles))
     blocks = len(problems) * len(prb)
-    n_cons = sum(len(a) for row in angles for a in row) * 2 + blocks * 4
     return RobustResult(actuators, act, effort, margin, phase_window_deg, prb, checks,
                         tuple(stats), time.perf_counter() - t0, blocks, n_cons)
