@@ -88,6 +88,10 @@ def child_phases(scenario: str, out: str) -> None:
         return summary_json(*a, **k)
 
     run_mod.write_summary = write_summary
+    from rotorcosim.cosim import runfolder as runfolder_mod
+
+    if hasattr(runfolder_mod, "write_summary"):  # summary.json written by RunFolder.commit
+        runfolder_mod.write_summary = write_summary
     from rotorcosim.studies.run_command import main_run
 
     t1 = time.perf_counter()

@@ -40,7 +40,8 @@ from .contact_metrics import window
 from .results import Results, amplitude_spectrum, atomic_write
 
 __all__ = ["orbit_figure", "contact_force_figure", "spectrum_figure", "save_figure",
-           "rotating_frame", "scenario_figures", "min_max_decimate"]
+           "rotating_frame", "scenario_figures", "run_figures", "spectrum_figures",
+           "min_max_decimate"]
 
 _MM = 1e3
 
@@ -224,36 +225,58 @@ def scenario_figures(results: Results, spec, out_dir: str | os.PathLike, *,
     """The figures a scenario's ``[plots]`` table asks for, saved as PNGs.
 
     ``orbit.png`` (needs ``orbit``), ``contact_force.png`` and
-    ``contact_spectrum.png`` (need ``force``). The spectrum covers the window
-    the summary hook analysed when it returned a ``spectrum`` table
-    (``window_s = [t0, t1]``, ``orders`` to mark, ``amplitudes`` it quotes for
-    them), else the last half of the run (the settled part); the rotor speed
-    is the mean slope of ``angle`` over that window.
+    ``contact_spectrum.png`` (need ``force``): :func:`run_figures` and
+    :func:`spectrum_figures` of the signals ``spec`` names.
+    """
+    columns = {n: results[n] for n in spec.signals if n in results}
+    files = run_figures(results.time, columns, spec, out_dir)
+    files.update(spectrum_figures(results.time, columns, spec, out_dir, spectrum=spectrum))
+    return files
+
+
+def run_figures(time, columns: Mapping[str, np.ndarray], spec,
+                out_dir: str | os.PathLike) -> dict[str, Path]:
+    """``orbit.png`` (with ``spec.orbit``) and ``contact_force.png`` (with ``spec.force``).
+
+    ``columns``: the recorded signals by name (at least those of
+    ``spec.signals`` that were recorded), sampled at ``time``.
     """
     out = Path(out_dir)
     files: dict[str, Path] = {}
-    t = results.time
-
-    def col(name):
-        return results[name] if name is not None and name in results else None
-
-    angle = col(spec.angle)
+    col = columns.get
     tb = spec.tdb or (None, None)
     if spec.orbit is not None:
-        fig = orbit_figure(col(spec.orbit[0]), col(spec.orbit[1]), angle=angle,
+        fig = orbit_figure(col(spec.orbit[0]), col(spec.orbit[1]), angle=col(spec.angle),
                            clearance=spec.clearance, x_b=col(tb[0]), y_b=col(tb[1]))
         files["orbit"] = save_figure(fig, out / "orbit.png")
     if spec.force is not None:
-        fig = contact_force_figure(t, col(spec.force), x_b=col(tb[0]), y_b=col(tb[1]))
+        fig = contact_force_figure(time, col(spec.force), x_b=col(tb[0]), y_b=col(tb[1]))
         files["contact_force"] = save_figure(fig, out / "contact_force.png")
-        span, marks, title = _spectrum_window(t, spectrum)
-        speed = None
-        if angle is not None and np.count_nonzero(span) > 2:
-            speed = float(np.polyfit(t[span], angle[span], 1)[0])
-        fig = spectrum_figure(t[span], col(spec.force)[span], speed=speed, marks=marks,
-                              title=title)
-        files["contact_spectrum"] = save_figure(fig, out / "contact_spectrum.png")
     return files
+
+
+def spectrum_figures(time, columns: Mapping[str, np.ndarray], spec,
+                     out_dir: str | os.PathLike, *,
+                     spectrum: Mapping[str, Any] | None = None) -> dict[str, Path]:
+    """``contact_spectrum.png`` (with ``spec.force``).
+
+    The spectrum covers the window the summary hook analysed when it returned
+    a ``spectrum`` table (``window_s = [t0, t1]``, ``orders`` to mark,
+    ``amplitudes`` it quotes for them), else the last half of the run (the
+    settled part); the rotor speed is the mean slope of ``angle`` over that
+    window.
+    """
+    if spec.force is None:
+        return {}
+    t = np.asarray(time)
+    angle = columns.get(spec.angle) if spec.angle is not None else None
+    span, marks, title = _spectrum_window(t, spectrum)
+    speed = None
+    if angle is not None and np.count_nonzero(span) > 2:
+        speed = float(np.polyfit(t[span], angle[span], 1)[0])
+    fig = spectrum_figure(t[span], columns[spec.force][span], speed=speed, marks=marks,
+                          title=title)
+    return {"contact_spectrum": save_figure(fig, Path(out_dir) / "contact_spectrum.png")}
 
 
 def _spectrum_window(t: np.ndarray, spectrum: Mapping[str, Any] | None):

@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any, Callable, Literal, Mapping, Sequence
 
 from .execution import Execution, ExecutionReport, _metadata, _results, simulate
+from .figure_worker import FigureWorker
 from .loading import load_scenario
 from .master.base import ENGINES, Engine, MasterAlgorithm
 from .master.events import EventSchedule
@@ -290,7 +291,9 @@ def run_scenario(scenario: str | Path | Scenario, *, out_dir: str | Path,
     scn = with_engine(scn, engine)
     hook = _summary_hook(scn)
     target = Path(out_dir)
-    with RunFolder(target, force=force) as rf:
+    # matplotlib is imported in a second process while this one runs the co-simulation
+    with FigureWorker(enabled=plots and scn.plots is not None) as worker, \
+            RunFolder(target, force=force) as rf:
         try:
             results, streamed = _simulate(scn, rf, reference=reference, quiet=quiet,
                                           fmu_resolver=fmu_resolver,
@@ -302,7 +305,7 @@ def run_scenario(scenario: str | Path | Scenario, *, out_dir: str | Path,
             raise RunInterrupted(target, written=False)
         try:
             out = _write_run(scn, rf, results, streamed, hook, reference=reference,
-                             plots=plots)
+                             plots=plots, worker=worker)
         except KeyboardInterrupt:  # while writing (nothing moved into place) or right after
             raise RunInterrupted(target, written=rf.committed) from None
     result = RunResult(scn, out["results"], target,
@@ -341,14 +344,15 @@ def _simulate(scn: Scenario, rf: RunFolder, *, reference: bool, quiet: bool | No
 
 
 def _write_run(scn: Scenario, rf: RunFolder, results: Results, streamed, hook, *,
-               reference: bool, plots: bool) -> dict[str, Any]:
+               reference: bool, plots: bool, worker: FigureWorker) -> dict[str, Any]:
     """Write the result files, the summary hook's figures and plots, then commit ``rf``."""
     out = rf.path
     files = {"csv": out / "results.csv", "hdf5": out / "results.h5"}
     try:
         return _write_files(scn, rf, results, streamed, hook, files, reference=reference,
-                            plots=plots, jobs=(jobs := []))
+                            plots=plots, jobs=(jobs := []), worker=worker)
     finally:
+        worker.abort()  # no figure is drawn into the folder once it is moved or removed
         for job in jobs:  # the CSV is complete before the folder is moved or removed
             with contextlib.suppress(OSError):
                 job.wait()
@@ -356,12 +360,15 @@ def _write_run(scn: Scenario, rf: RunFolder, results: Results, streamed, hook, *
 
 def _write_files(scn: Scenario, rf: RunFolder, results: Results, streamed, hook,
                  files: dict[str, Path], *, reference: bool, plots: bool,
-                 jobs: list) -> dict[str, Any]:
+                 jobs: list, worker: FigureWorker) -> dict[str, Any]:
     out = rf.path
     csv_job = None
+    plotting = plots and scn.plots is not None
     if streamed is None:
         csv_job = write_csv_aside(results, files["csv"])  # formatted on another core
         jobs.append(csv_job)
+        if plotting:  # drawn while the HDF5 file and the summary are written
+            _submit_figures(worker, "run_figures", results, scn, out)
         write_hdf5(results, files["hdf5"])
         reached = float(results.time[-1]) if len(results) else None
         signals = signal_statistics(results)
@@ -383,19 +390,20 @@ def _write_files(scn: Scenario, rf: RunFolder, results: Results, streamed, hook,
         summary["error"] = _interrupt_text()
     figures: dict[str, Any] = {}
     try:
-        if streamed is not None and (hook is not None or (plots and scn.plots is not None)):
+        if streamed is not None and (hook is not None or plotting):
             # post-processing needs the rows: read them back from the streamed file
             results = _loaded(files["hdf5"], results)
+            if plotting:
+                _submit_figures(worker, "run_figures", results, scn, out)
         if hook is not None:
             figures = _run_hook(scn, hook, results, out, summary, final=rf.target)
-        if plots and scn.plots is not None and len(results) > 1:
-            from . import plots as _plots
-
-            try:
-                files.update(_plots.scenario_figures(results, scn.plots, out,
-                                                     spectrum=figures.get("spectrum")))
-            except Exception as exc:  # a figure must not lose the results
-                summary["plot_error"] = f"{type(exc).__name__}: {exc}"
+        if plotting:
+            _submit_figures(worker, "spectrum_figures", results, scn, out,
+                            spectrum=figures.get("spectrum"))
+            drawn, errors = worker.finish()
+            files.update(drawn)
+            if errors:  # a figure must not lose the results
+                summary["plot_error"] = "; ".join(errors)
     except KeyboardInterrupt:  # the results are written: keep them, say what is missing
         interrupted = True
         summary["status"] = "partial"
@@ -409,6 +417,15 @@ def _write_files(scn: Scenario, rf: RunFolder, results: Results, streamed, hook,
         summary = rf.commit(summary)
     return {"results": results, "files": files, "summary": summary, "figures": figures,
             "interrupted": interrupted}
+
+
+def _submit_figures(worker: FigureWorker, function: str, results: Results, scn: Scenario,
+                    out: Path, **kwargs) -> None:
+    """Hand ``plots.<function>`` of the signals ``[plots]`` names to ``worker``."""
+    if len(results) > 1:
+        columns = {n: results[n] for n in scn.plots.signals if n in results}
+        worker.submit(function, time=results.time, columns=columns, spec=scn.plots,
+                      out_dir=out, **kwargs)
 
 
 def _interrupt_text() -> str:

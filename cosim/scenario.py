@@ -194,6 +194,12 @@ class PlotSpec:
     angle: str | None = None
     force: str | None = None
 
+    @property
+    def signals(self) -> tuple[str, ...]:
+        """The recorded signals the figures read (each once, in this order)."""
+        names = [*(self.orbit or ()), *(self.tdb or ()), self.angle, self.force]
+        return tuple(dict.fromkeys(n for n in names if n is not None))
+
 
 @dataclass(frozen=True)
 class Scenario:

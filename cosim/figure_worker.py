@@ -1,0 +1,200 @@
+"""A run's figures drawn in a second process while the run goes on.
+
+Importing matplotlib and drawing three PNGs costs about as much as the
+co-simulation of a short scenario, and neither needs the other until the
+figures' data exist. :class:`FigureWorker` forks at the start of a run: the
+child imports :mod:`~rotorcosim.cosim.plots` (and so matplotlib) while the
+parent sets up and runs the co-simulation, then draws each job the parent
+hands it (:meth:`FigureWorker.submit`, a function of :mod:`.plots` and its
+keyword arguments) while the parent writes the results and computes the
+summary. Each PNG is written atomically (a temporary file renamed into
+place); :meth:`FigureWorker.finish` returns only when every job submitted is
+complete or has failed, so no figure is written after it.
+
+The data of a job go through a temporary file (a pipe could fill and block the
+parent while the child still imports), named on the job pipe; the child
+answers each job on a second pipe with the files it wrote or its error.
+The child ignores SIGINT (an interrupt stops the run, the parent decides what
+to keep) and ends on SIGTERM (:meth:`FigureWorker.abort`) leaving no
+temporary file behind. Where ``fork`` is not available, or other threads run
+in the process, jobs are drawn in the calling process at :meth:`submit`.
+
+Example
+-------
+>>> import tempfile, pathlib, numpy as np
+>>> out = pathlib.Path(tempfile.mkdtemp())
+>>> with FigureWorker() as fw:                                       # doctest: +SKIP
+...     fw.submit("spectrum_figures", time=np.linspace(0, 1, 101),
+...               force=np.ones(101), out_dir=out)
+...     files, errors = fw.finish()
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import pickle
+import signal
+import tempfile
+import threading
+from pathlib import Path
+from typing import Any
+
+__all__ = ["FigureWorker"]
+
+
+def _can_fork() -> bool:
+    return hasattr(os, "fork") and os.name == "posix" and threading.active_count() == 1
+
+
+class FigureWorker:
+    """A forked process that imports matplotlib now and draws figures when asked.
+
+    Parameters
+    ----------
+    enabled:
+        ``False``: no process; every job is drawn in the calling process (as
+        where fork is not available).
+    """
+
+    def __init__(self, enabled: bool = True):
+        self._pid: int | None = None
+        self._jobs = 0
+        self._local: list[tuple[str, Any]] = []
+        self._spool: str | None = None
+        if enabled and _can_fork():
+            self._start()
+
+    @property
+    def forked(self) -> bool:
+        """Whether the jobs are drawn in a second process."""
+        return self._pid is not None
+
+    def _start(self) -> None:
+        job_r, job_w = os.pipe()
+        ans_r, ans_w = os.pipe()
+        self._spool = tempfile.mkdtemp(prefix="rotorcosim-figures-")
+        pid = os.fork()
+        if pid == 0:  # the child: never returns into the parent's code
+            code = 1
+            try:
+                os.close(job_w)
+                os.close(ans_r)
+                code = _serve(job_r, ans_w)
+            finally:
+                os._exit(code)
+        os.close(job_r)
+        os.close(ans_w)
+        self._pid, self._job_fd, self._ans_fd = pid, job_w, ans_r
+
+    def submit(self, function: str, **kwargs: Any) -> None:
+        """Draw ``plots.<function>(**kwargs)`` (which returns ``{name: Path}``)."""
+        if self._pid is None:
+            self._local.append(_draw(function, kwargs))
+            return
+        fd, path = tempfile.mkstemp(dir=self._spool, suffix=".pickle")
+        with os.fdopen(fd, "wb") as fh:
+            pickle.dump((function, kwargs), fh, protocol=pickle.HIGHEST_PROTOCOL)
+        os.write(self._job_fd, (path + "\n").encode())
+        self._jobs += 1
+
+    def finish(self) -> tuple[dict[str, Path], list[str]]:
+        """Wait for every job; ``(files written, error messages)``.
+
+        On an interrupt while waiting the child is ended (:meth:`abort`) first.
+        """
+        answers = self._local
+        if self._pid is not None:
+            os.close(self._job_fd)
+            try:
+                with os.fdopen(self._ans_fd, "rb") as fh:
+                    for _ in range(self._jobs):
+                        try:
+                            answers.append(pickle.load(fh))
+                        except EOFError:
+                            answers.append(("error", "the figure process ended before "
+                                                     "drawing every figure"))
+                            break
+            except BaseException:
+                self.abort()
+                raise
+            self._reap()
+        files: dict[str, Path] = {}
+        errors: list[str] = []
+        for kind, value in answers:
+            if kind == "ok":
+                files.update(value)
+            else:
+                errors.append(value)
+        self._local = []
+        return files, errors
+
+    def abort(self) -> None:
+        """End the child (its temporary files are removed) and wait for it."""
+        if self._pid is None:
+            return
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(self._pid, signal.SIGTERM)
+        for fd in (self._job_fd, self._ans_fd):
+            with contextlib.suppress(OSError):
+                os.close(fd)
+        self._reap()
+
+    def _reap(self) -> None:
+        pid, self._pid = self._pid, None
+        if pid is not None:
+            while True:
+                try:
+                    os.waitpid(pid, 0)
+                    break
+                except InterruptedError:
+                    continue
+                except ChildProcessError:
+                    break
+        if self._spool is not None:
+            import shutil
+
+            shutil.rmtree(self._spool, ignore_errors=True)
+            self._spool = None
+
+    def __enter__(self) -> "FigureWorker":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.abort()
+
+
+def _draw(function: str, kwargs: dict[str, Any]) -> tuple[str, Any]:
+    """``("ok", files)`` or ``("error", message)`` of one job."""
+    try:
+        from . import plots
+
+        return "ok", getattr(plots, function)(**kwargs)
+    except Exception as exc:  # a figure must not lose the results
+        return "error", f"{type(exc).__name__}: {exc}"
+
+
+def _terminate(signum, frame):
+    raise SystemExit(1)
+
+
+def _serve(job_fd: int, ans_fd: int) -> int:
+    """The child's loop: import the figure code, then draw each job named on ``job_fd``."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, _terminate)
+    with contextlib.suppress(Exception):  # an import error is reported by each job
+        from . import plots  # noqa: F401  (matplotlib, while the parent runs)
+    with os.fdopen(job_fd, "rb") as jobs, os.fdopen(ans_fd, "wb") as answers:
+        for line in jobs:
+            path = line.decode().rstrip("\n")
+            try:
+                with open(path, "rb") as fh:
+                    function, kwargs = pickle.load(fh)
+                os.unlink(path)
+            except Exception as exc:  # noqa: BLE001 - reported to the parent
+                answer: tuple[str, Any] = ("error", f"{type(exc).__name__}: {exc}")
+            else:
+                answer = _draw(function, kwargs)
+            pickle.dump(answer, answers, protocol=pickle.HIGHEST_PROTOCOL)
+            answers.flush()
+    return 0

@@ -1,0 +1,115 @@
+"""Figures drawn in a forked process: complete when finish() returns, errors reported, abort clean."""
+
+import os
+import time
+
+import numpy as np
+import pytest
+
+from rotorcosim.cosim import plots
+from rotorcosim.cosim.figure_worker import FigureWorker
+from rotorcosim.cosim.scenario import PlotSpec
+
+SPEC = PlotSpec(orbit=("x", "y"), tdb=("xb", "yb"), clearance=5e-4, angle="angle", force="f")
+
+
+def _columns(n=3001):
+    t = np.linspace(0.0, 0.03, n)
+    w = 1000.0
+    cols = {"x": 3e-4 * np.cos(w * t), "y": 3e-4 * np.sin(w * t), "angle": w * t,
+            "xb": 1e-5 * np.cos(w * t), "yb": 1e-5 * np.sin(w * t),
+            "f": np.maximum(0.0, 100.0 * np.sin(4 * w * t))}
+    return t, cols
+
+
+def _pid_job(out_dir, delay=0.0):
+    time.sleep(delay)
+    path = out_dir / f"pid-{os.getpid()}.txt"
+    path.write_text("done")
+    return {"pid": path}
+
+
+def test_the_figures_are_drawn_in_another_process_and_complete_on_finish(tmp_path, monkeypatch):
+    monkeypatch.setattr(plots, "pid_job", _pid_job, raising=False)
+    t, cols = _columns()
+    with FigureWorker() as fw:
+        if not fw.forked:
+            pytest.skip("fork is not available here")
+        fw.submit("pid_job", out_dir=tmp_path, delay=0.5)   # still running when finish waits
+        fw.submit("run_figures", time=t, columns=cols, spec=SPEC, out_dir=tmp_path)
+        fw.submit("spectrum_figures", time=t, columns=cols, spec=SPEC, out_dir=tmp_path)
+        files, errors = fw.finish()
+    assert errors == []
+    assert sorted(files) == ["contact_force", "contact_spectrum", "orbit", "pid"]
+    assert files["pid"].name != f"pid-{os.getpid()}.txt"   # not this process
+    for name in ("orbit", "contact_force", "contact_spectrum"):
+        assert files[name].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # nothing but the figures: no temporary file left in the folder
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
+        ["orbit.png", "contact_force.png", "contact_spectrum.png", files["pid"].name])
+
+
+def test_the_same_figures_as_drawn_in_this_process(tmp_path):
+    t, cols = _columns()
+    here, there = tmp_path / "here", tmp_path / "there"
+    here.mkdir()
+    there.mkdir()
+    plots.run_figures(t, cols, SPEC, here)
+    with FigureWorker() as fw:
+        fw.submit("run_figures", time=t, columns=cols, spec=SPEC, out_dir=there)
+        fw.finish()
+    from PIL import Image
+
+    for name in ("orbit.png", "contact_force.png"):
+        assert np.array_equal(np.asarray(Image.open(here / name)),
+                              np.asarray(Image.open(there / name)))
+
+
+def test_a_failing_figure_is_reported_and_the_others_are_drawn(tmp_path):
+    t, cols = _columns()
+    broken = dict(cols)
+    del broken["f"]
+    with FigureWorker() as fw:
+        fw.submit("spectrum_figures", time=t, columns=broken, spec=SPEC, out_dir=tmp_path)
+        fw.submit("no_such_figure", out_dir=tmp_path)
+        fw.submit("run_figures", time=t, columns=cols, spec=SPEC, out_dir=tmp_path)
+        files, errors = fw.finish()
+    assert sorted(files) == ["contact_force", "orbit"]
+    assert len(errors) == 2
+    assert errors[0].startswith("KeyError") and "'f'" in errors[0]
+    assert errors[1].startswith("AttributeError") and "no_such_figure" in errors[1]
+
+
+def test_abort_ends_the_process_and_leaves_no_temporary_file(tmp_path, monkeypatch):
+    def endless(out_dir):
+        from rotorcosim.cosim.results import atomic_write
+
+        with atomic_write(out_dir / "never.png", "wb"):
+            time.sleep(60)
+        return {}
+
+    monkeypatch.setattr(plots, "endless", endless, raising=False)
+    fw = FigureWorker()
+    if not fw.forked:
+        pytest.skip("fork is not available here")
+    pid = fw._pid
+    fw.submit("endless", out_dir=tmp_path)
+    deadline = time.monotonic() + 30
+    while not any(tmp_path.iterdir()) and time.monotonic() < deadline:
+        time.sleep(0.02)   # the child has opened its temporary file
+    assert any(tmp_path.iterdir())
+    t0 = time.monotonic()
+    fw.abort()
+    assert time.monotonic() - t0 < 10
+    with pytest.raises(ChildProcessError):
+        os.waitpid(pid, os.WNOHANG)      # reaped
+    assert list(tmp_path.iterdir()) == []   # the temporary PNG was removed
+
+
+def test_disabled_draws_in_this_process(tmp_path, monkeypatch):
+    monkeypatch.setattr(plots, "pid_job", _pid_job, raising=False)
+    with FigureWorker(enabled=False) as fw:
+        assert not fw.forked
+        fw.submit("pid_job", out_dir=tmp_path)
+        files, errors = fw.finish()
+    assert errors == [] and files["pid"].name == f"pid-{os.getpid()}.txt"
