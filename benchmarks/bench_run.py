@@ -21,6 +21,7 @@ Command::
 
     .venv/bin/python benchmarks/bench_run.py              # about 2 minutes on 2 cores
     .venv/bin/python benchmarks/bench_run.py --repeat 1   # one sample each
+    .venv/bin/python benchmarks/bench_run.py --other ../old/.venv/bin/python  # before/after
 """
 
 from __future__ import annotations
@@ -109,8 +110,8 @@ def child_phases(scenario: str, out: str) -> None:
     print(json.dumps({"rc": rc, "phases": spent}))
 
 
-def _phases(scenario: str, folder: Path) -> dict:
-    out = subprocess.run([sys.executable, __file__, "--child", scenario, str(folder / "out")],
+def _phases(scenario: str, folder: Path, python: str = sys.executable) -> dict:
+    out = subprocess.run([python, __file__, "--child", scenario, str(folder / "out")],
                          capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])["phases"]
 
@@ -146,53 +147,74 @@ def fig9_file(folder: Path, stop: float) -> Path:
     return path
 
 
+def _goals(label: str, samples: dict, repeat: int) -> None:
+    """Print the whole-process medians and the goal figures of one checkout."""
+    wall = {k: statistics.median(x[0] for x in v) for k, v in samples.items()}
+    rss = {k: statistics.median(x[1] for x in v) for k, v in samples.items()}
+    cpu = {k: statistics.median(x[2] for x in v) for k, v in samples.items()}
+    fixed = wall["100 steps"] / wall["base"]
+    per_s = (wall["1.2 s"] - wall["0.3 s"]) / 0.9
+    growth = rss["1.2 s"] - rss["0.3 s"]
+    print(f"\n{label}: whole process, median of {repeat} (wall s / peak RSS MB / CPU s; "
+          "CPU time depends less on the load of a shared machine):")
+    for k in samples:
+        print(f"  {k:<22}{wall[k]:8.3f} s {rss[k]:8.1f} MB {cpu[k]:8.3f} s CPU")
+    print(f"{label}: goals (wall time; in CPU time in brackets):")
+    print(f"  fixed cost            {fixed:6.2f} x import numpy, fmpy   (goal <= 3.5)"
+          f"   [{cpu['100 steps'] / cpu['base']:.2f} x]")
+    print(f"  cost per simulated s  {per_s:6.3f} s                      (goal <= 0.8)"
+          f"   [{(cpu['1.2 s'] - cpu['0.3 s']) / 0.9:.3f} s]")
+    print(f"  memory 1.2 s - 0.3 s  {growth:6.1f} MB                     (goal <= 5)")
+    print(f"  whole fig9 (0.3 s)    {wall['0.3 s']:6.3f} s                      "
+          "(goal <= 1.0 on a quiet machine)")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--other", metavar="PYTHON",
+                    help="also measure the checkout this interpreter imports (e.g. an "
+                         "earlier release's .venv/bin/python), interleaved with this one")
     ap.add_argument("--child", nargs=2, metavar=("SCENARIO", "OUT"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.child:
         child_phases(*args.child)
         return 0
-    rc = [str(Path(sys.executable).with_name("rotorcosim"))]
+    pythons = {"this": sys.executable}
+    if args.other:
+        pythons["other"] = args.other
     with tempfile.TemporaryDirectory(prefix="bench-run-") as tmp:
         folder = Path(tmp)
         files = {"100 steps": fig9_file(folder, 1e-3), "0.3 s": fig9_file(folder, 0.3),
                  "1.2 s": fig9_file(folder, 1.2)}
-        _process(rc + ["run", str(files["100 steps"]), "--out", str(folder / "warm"), "-q"])
+        cmds = {k: [str(Path(py).with_name("rotorcosim")), "run"] for k, py in pythons.items()}
+        for cmd in cmds.values():
+            _process(cmd + [str(files["100 steps"]), "--out", str(folder / "warm"), "-q"])
         print(f"machine load (uptime): {os.getloadavg()}; cores: {os.cpu_count()}")
+        for label, py in pythons.items():
+            print(f"  {label}: {py}")
         print(f"\nphase breakdown, seconds (median of {args.repeat}):")
-        print(f"  {'scenario':<16}" + "".join(f"{p:>9}" for p in PHASES) + f"{'total':>9}")
+        print(f"  {'scenario':<22}" + "".join(f"{p:>9}" for p in PHASES) + f"{'total':>9}")
         for scn in ("fig9", "thermal_spiral"):
-            runs = [_phases(scn, folder) for _ in range(args.repeat)]
-            med = {p: statistics.median(r[p] for r in runs) for p in PHASES}
-            total = statistics.median(sum(r.values()) for r in runs)
-            print(f"  {scn:<16}" + "".join(f"{med[p]:9.3f}" for p in PHASES) + f"{total:9.3f}")
-        samples: dict[str, list[tuple[float, float, float]]] = {k: [] for k in
-                                                                 ("base", *files)}
+            runs: dict[str, list[dict]] = {k: [] for k in pythons}
+            for _ in range(args.repeat):
+                for label, py in pythons.items():
+                    runs[label].append(_phases(scn, folder, py))
+            for label, rs in runs.items():
+                med = {p: statistics.median(r[p] for r in rs) for p in PHASES}
+                total = statistics.median(sum(r.values()) for r in rs)
+                print(f"  {scn + ' (' + label + ')':<22}"
+                      + "".join(f"{med[p]:9.3f}" for p in PHASES) + f"{total:9.3f}")
+        samples = {k: {s: [] for s in ("base", *files)} for k in pythons}
         for _ in range(args.repeat):  # interleaved, so slow spells of the machine hit all
-            samples["base"].append(_process([sys.executable, "-c", "import numpy, fmpy"]))
-            for label, path in files.items():
-                samples[label].append(_process(rc + ["run", str(path), "--out",
-                                                     str(folder / "o"), "-q"]))
-        wall = {k: statistics.median(x[0] for x in v) for k, v in samples.items()}
-        rss = {k: statistics.median(x[1] for x in v) for k, v in samples.items()}
-        cpu = {k: statistics.median(x[2] for x in v) for k, v in samples.items()}
-        fixed = wall["100 steps"] / wall["base"]
-        per_s = (wall["1.2 s"] - wall["0.3 s"]) / 0.9
-        growth = rss["1.2 s"] - rss["0.3 s"]
-        print(f"\nwhole process, median of {args.repeat} (wall s / peak RSS MB / CPU s; "
-              "CPU time depends less on the load of a shared machine):")
-        for k in samples:
-            print(f"  {k:<22}{wall[k]:8.3f} s {rss[k]:8.1f} MB {cpu[k]:8.3f} s CPU")
-        print("\ngoals (wall time; in CPU time in brackets):")
-        print(f"  fixed cost            {fixed:6.2f} x import numpy, fmpy   (goal <= 3.5)"
-              f"   [{cpu['100 steps'] / cpu['base']:.2f} x]")
-        print(f"  cost per simulated s  {per_s:6.3f} s                      (goal <= 0.8)"
-              f"   [{(cpu['1.2 s'] - cpu['0.3 s']) / 0.9:.3f} s]")
-        print(f"  memory 1.2 s - 0.3 s  {growth:6.1f} MB                     (goal <= 5)")
-        print(f"  whole fig9 (0.3 s)    {wall['0.3 s']:6.3f} s                      "
-              "(goal <= 1.0 on a quiet machine)")
+            for label in pythons:
+                samples[label]["base"].append(
+                    _process([sys.executable, "-c", "import numpy, fmpy"]))
+                for name, path in files.items():
+                    samples[label][name].append(_process(
+                        cmds[label] + [str(path), "--out", str(folder / "o"), "-q"]))
+        for label in pythons:
+            _goals(label, samples[label], args.repeat)
         print(f"machine load after (uptime): {os.getloadavg()}")
     return 0
 

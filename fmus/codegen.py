@@ -17,7 +17,7 @@ from typing import Literal
 import casadi as ca
 
 from ..models.component import Component
-from ..models.simulate import rk4_step_function
+from ..models.simulate import rk4_quiet_step_function, rk4_step_function
 
 __all__ = ["GeneratedCode", "generate", "Method", "CodegenError", "output_derivative_function"]
 
@@ -104,6 +104,9 @@ def generate(component: Component, *, guid: str, method: Method = "rk4",
     if method == "rk4":
         step = rk4_step_function(c)
         funcs = {"step": step}
+        if c.f_quiet is not None:  # dormant laws: a cheaper substep wherever all are zero
+            funcs["step_quiet"] = rk4_quiet_step_function(c)
+            funcs["guard"] = c.guard
     elif method in ("implicit-euler", "trapezoidal"):
         res, jac = _implicit_functions(c, 1.0 if method == "implicit-euler" else 0.5)
         funcs = {"res": res, "jac": jac}
@@ -149,6 +152,8 @@ def generate(component: Component, *, guid: str, method: Method = "rk4",
 #define N_SUBSTEPS_DEFAULT {int(n_substeps)}
 #define RC_MAX_STEP {float(max_step)!r}
 #define RC_IMPLICIT {0 if method == "rk4" else 1}
+#define RC_HAS_QUIET {1 if "step_quiet" in funcs else 0}
+#define RC_N_GUARD {c.guard.numel_out(0) if "guard" in funcs else 0}
 #define RC_NEWTON_MAX_ITER {int(newton_max_iter)}
 #define RC_NEWTON_RTOL {float(newton_rtol)!r}
 #define RC_NEWTON_ATOL {float(newton_atol)!r}
@@ -160,6 +165,8 @@ def generate(component: Component, *, guid: str, method: Method = "rk4",
 #define RC_UPD {mid}_upd
 #define RC_DOUT {mid}_dout
 #define RC_STEP {mid}_step
+#define RC_STEP_QUIET {mid}_step_quiet
+#define RC_GUARD {mid}_guard
 #define RC_RES {mid}_res
 #define RC_JAC {mid}_jac
 static const double P_START[] = {_c_array([q.value for q in c.parameters])};

@@ -173,6 +173,7 @@ class ComponentBuilder:
         self._der: dict[int, object] = {}
         self._update: dict[int, object] = {}
         self._clock: Clock | None = None
+        self._dormant: list[tuple[object, object, object]] = []
 
     # -- declarations -------------------------------------------------------
     def parameter(self, name, value, *, unit="", description="", bounds=None,
@@ -237,6 +238,40 @@ class ComponentBuilder:
             raise ComponentError(f"{self.name}: update({self._dstates[i][0].name}) given twice")
         self._update[i] = expr
 
+    def dormant(self, value, guard):
+        """``value``, a law that is exactly zero wherever ``guard < 0``, for use in :meth:`der`.
+
+        Returns a symbol that stands for ``value`` in the expressions given to
+        :meth:`der` (and :meth:`update`, :meth:`output`): :attr:`Component.f`
+        is built with ``value`` in its place, and :attr:`Component.f_quiet`
+        with zero, so that code evaluating the right-hand side (the FMU's
+        integrator) can take the cheaper ``f_quiet`` wherever every guard of
+        the component is negative (:attr:`Component.guard`) and get the same
+        numbers. A contact force is the example: zero (not merely small) out
+        of contact, with the gap as the guard.
+        """
+        z = self._S.sym(f"dormant_{len(self._dormant)}")
+        self._dormant.append((z, value, guard))
+        return z
+
+    def _dormant_functions(self, ode, upd, y, args, names):
+        """``(ode, upd, y)`` with the dormant laws in place, and ``(f_quiet, guard)``."""
+        if not self._dormant:
+            return ode, upd, y, None, None
+        S = self._S
+        zs = ca.vertcat(*[z for z, _, _ in self._dormant])
+        values = ca.vertcat(*[v for _, v, _ in self._dormant])
+        guards: list = []
+        for _, _, g in self._dormant:
+            if not any(g is h for h in guards):
+                guards.append(g)
+        quiet = ca.substitute(ode, zs, S.zeros(zs.shape))
+        ode, upd, y = (ca.substitute(e, zs, values) for e in (ode, upd, y))
+        f_quiet = ca.Function(f"{self.name}_ode_quiet", args, [quiet], names, ["xdot"])
+        guard = ca.Function(f"{self.name}_guard", args, [ca.vertcat(*guards)], names,
+                            ["guard"])
+        return ode, upd, y, f_quiet, guard
+
     def output(self, name, expr, *, unit="", description=""):
         """Declare an output ``name = expr``; direct feedthrough is found from ``expr``."""
         _check_name(name, "output", self._names)
@@ -271,6 +306,7 @@ class ComponentBuilder:
         args = [t, x, xd, u, p]
         names = ["t", "x", "xd", "u", "p"]
         try:
+            ode, upd, y, f_quiet, guard = self._dormant_functions(ode, upd, y, args, names)
             f = ca.Function(f"{self.name}_ode", args, [ode], names, ["xdot"])
             g = ca.Function(f"{self.name}_out", args, [y], names, ["y"])
             h = ca.Function(f"{self.name}_upd", args, [upd], names, ["xd_next"])
@@ -299,7 +335,7 @@ class ComponentBuilder:
             states=tuple(s_ for s_, _ in self._states),
             discrete_states=tuple(s_ for s_, _ in self._dstates),
             clock=self._clock,
-            f=f, g=g, h=h, sym=self._symtype,
+            f=f, g=g, h=h, sym=self._symtype, f_quiet=f_quiet, guard=guard,
         )
 
 
@@ -308,7 +344,10 @@ class Component:
     """A built component: declarations plus CasADi functions ``f``, ``g``, ``h``.
 
     All functions take ``(t, x, xd, u, p)``; ``f`` returns ``der(x)``, ``g`` the
-    outputs, ``h`` the discrete update at a clock tick.
+    outputs, ``h`` the discrete update at a clock tick. A component with
+    dormant laws (:meth:`ComponentBuilder.dormant`) also has ``f_quiet``, the
+    right-hand side with those laws zero, equal to ``f`` wherever every entry
+    of ``guard`` is negative (up to the sign of a zero); else both are ``None``.
     """
 
     name: str
@@ -323,6 +362,8 @@ class Component:
     g: ca.Function
     h: ca.Function
     sym: SymType = "SX"
+    f_quiet: ca.Function | None = None
+    guard: ca.Function | None = None
     _index: dict = field(default_factory=dict, repr=False)
 
     # -- lookup -----------------------------------------------------------

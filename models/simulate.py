@@ -47,6 +47,21 @@ class SimulationResult:
         return self.x[:, self.component.index("states", name)]
 
 
+def _rk4(f, t, x, xd, u, du, p, hs):
+    """``(x1, stage arguments)`` of one classic RK4 substep of ``der(x) = f``."""
+    stages = []
+
+    def k(*args):
+        stages.append(args)
+        return f(*args)
+
+    k1 = k(t, x, xd, u, p)
+    k2 = k(t + hs / 2, x + hs / 2 * k1, xd, u + hs / 2 * du, p)
+    k3 = k(t + hs / 2, x + hs / 2 * k2, xd, u + hs / 2 * du, p)
+    k4 = k(t + hs, x + hs * k3, xd, u + hs * du, p)
+    return x + hs / 6 * (k1 + 2 * k2 + 2 * k3 + k4), stages
+
+
 def rk4_step_function(component: Component) -> ca.Function:
     """Classic RK4 substep ``x1 = step(t, x, xd, u0, du, p, h)`` with inputs ``u0 + du*(tau)``.
 
@@ -57,14 +72,35 @@ def rk4_step_function(component: Component) -> ca.Function:
     S = ca.SX if component.sym == "SX" else ca.MX
     du = S.sym("du", component.n_u)
     hs = S.sym("h")
-    f = component.f
-    k1 = f(t, x, xd, u, p)
-    k2 = f(t + hs / 2, x + hs / 2 * k1, xd, u + hs / 2 * du, p)
-    k3 = f(t + hs / 2, x + hs / 2 * k2, xd, u + hs / 2 * du, p)
-    k4 = f(t + hs, x + hs * k3, xd, u + hs * du, p)
-    x1 = x + hs / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    x1, _ = _rk4(component.f, t, x, xd, u, du, p, hs)
     return ca.Function(f"{component.name}_rk4", [t, x, xd, u, du, p, hs], [x1],
                        ["t", "x", "xd", "u", "du", "p", "h"], ["x_next"])
+
+
+def rk4_quiet_step_function(component: Component) -> ca.Function:
+    """The RK4 substep of ``f_quiet`` and ``engaged``: how many of its stages it does not cover.
+
+    ``(x1, engaged) = step(t, x, xd, u0, du, p, h)`` with the stages of
+    :func:`rk4_step_function`; ``engaged`` counts the guards (of
+    :attr:`~.component.Component.guard`) that are not negative at the four
+    stage arguments. Where it is zero, every stage evaluated a dormant law at
+    a point where that law is exactly zero, so ``x1`` is the full substep's
+    (up to the sign of a zero result). A NaN guard counts as engaged.
+    """
+    if component.f_quiet is None:
+        raise ComponentError(f"{component.name}: no dormant law, no quiet step")
+    t, x, xd, u, p = component.symbols()
+    S = ca.SX if component.sym == "SX" else ca.MX
+    du = S.sym("du", component.n_u)
+    hs = S.sym("h")
+    x1, stages = _rk4(component.f_quiet, t, x, xd, u, du, p, hs)
+    engaged = 0
+    for args in stages:
+        g = component.guard(*args)
+        engaged = engaged + ca.sum1(ca.if_else(g < 0, S.zeros(g.shape), S.ones(g.shape)))
+    return ca.Function(f"{component.name}_rk4_quiet", [t, x, xd, u, du, p, hs],
+                       [x1, engaged], ["t", "x", "xd", "u", "du", "p", "h"],
+                       ["x_next", "engaged"])
 
 
 def _ticks(component, p, t0, t1):

@@ -138,15 +138,49 @@ static int substep(Model *m, double t, double h, double t0) {
                    RC_NEWTON_MAX_ITER, t, err);
 }
 #else
-/* One explicit substep from t to t + h (inputs extrapolated from t0). */
+#if RC_HAS_QUIET
+/* Whether every guard of the dormant laws is negative at the start of a substep. */
+static int quiet_start(Model *m, double t) {
+    double g[PAD(RC_N_GUARD)];
+    int i;
+    m->arg[0] = &t; m->arg[1] = m->d.x; m->arg[2] = m->d.xd;
+    m->arg[3] = m->ustage; m->arg[4] = m->d.p;
+    m->res[0] = g;
+    if (RC_GUARD(m->arg, m->res, m->iw, m->w, 0)) return 0;
+    for (i = 0; i < RC_N_GUARD; i++)
+        if (!(g[i] < 0.0)) return 0;
+    return 1;
+}
+#endif
+
+/* One explicit substep from t to t + h (inputs extrapolated from t0). With dormant laws
+   (RC_HAS_QUIET), where their guards are negative at the start the substep without them
+   comes first; it counts the RK4 stages at which a guard is not negative, and only then
+   is the full substep evaluated. */
 static int substep(Model *m, double t, double h, double t0) {
     double hh = h, tt = t;
     double xnew[PAD(N_X)];
     stage_inputs(m, t - t0);
+#if RC_HAS_QUIET
+    int quiet = quiet_start(m, t);
+#endif
     m->arg[0] = &tt; m->arg[1] = m->d.x; m->arg[2] = m->d.xd;
     m->arg[3] = m->ustage; m->arg[4] = m->d.du; m->arg[5] = m->d.p;
     m->arg[6] = &hh;
     m->res[0] = xnew;
+#if RC_HAS_QUIET
+    if (quiet) {
+        double engaged = 1.0;
+        m->res[1] = &engaged;
+        int failed = RC_STEP_QUIET(m->arg, m->res, m->iw, m->w, 0);
+        m->res[1] = 0;
+        if (failed) return set_msg(m, "step evaluation failed at t=%g", t);
+        if (engaged == 0.0) {
+            memcpy(m->d.x, xnew, sizeof(double) * N_X);
+            return 0;
+        }
+    }
+#endif
     if (RC_STEP(m->arg, m->res, m->iw, m->w, 0)) return set_msg(m, "step evaluation failed at t=%g", t);
     memcpy(m->d.x, xnew, sizeof(double) * N_X);
     return 0;

@@ -9,6 +9,9 @@
  * functions:
  *
  *   RC_STEP  one integrator substep   x1 = step(t, x, xd, u, du, p, h)   (explicit)
+ *   RC_STEP_QUIET  (RC_HAS_QUIET) the substep with the dormant laws zero, and the
+ *            number of its stages at which a law's guard is not negative
+ *                                     (x1, engaged) = step_quiet(t, x, xd, u, du, p, h)
  *   RC_RES   implicit residual        r  = res(t, x0, x1, xd, u, du, p, h)
  *   RC_JAC   its Jacobian d r / d x1 (dense, column-major)
  *   RC_OUT   outputs                  y  = out(t, x, xd, u, p)

@@ -261,12 +261,15 @@ def tdb(name: str = "tdb", *, race: RaceModel = "fixed", hysteresis: HysteresisM
                             rotor_surface_speed=speed * r_r, race_surface_speed=race_speed * r_b,
                             bore_radius=r_b)
 
+    # out of contact (penetration < 0) the contact law is exactly zero: the FMU's
+    # integrator then skips it (ComponentBuilder.dormant)
+    fx_c, fy_c = b.dormant(con.fx, con.penetration), b.dormant(con.fy, con.penetration)
     mount_x = -mount_force(k_b, c_b, x_b - xc, vx_b - vxc)
     mount_y = -mount_force(k_b, c_b, y_b - yc, vy_b - vyc)
     b.der(x_b, vx_b)
     b.der(y_b, vy_b)
-    b.der(vx_b, (-con.fx - mount_x) / m_b)
-    b.der(vy_b, (-con.fy - mount_y) / m_b - grav)
+    b.der(vx_b, (-fx_c - mount_x) / m_b)
+    b.der(vy_b, (-fy_c - mount_y) / m_b - grav)
 
     wx, wy = whirl_command(b.time, angle, forward_amplitude=w_fwd, backward_amplitude=w_bwd,
                            phase=w_phi, frequency_offset=w_off, start_time=w_t0, ramp_time=w_tr)
@@ -281,7 +284,7 @@ def tdb(name: str = "tdb", *, race: RaceModel = "fixed", hysteresis: HysteresisM
     drag = 0.0
     if race == "rotating":
         drag = t_c * ca.tanh(w_race / w_eps) + c_v * w_race
-        b.der(w_race, (con.race_torque - drag) / j_r)
+        b.der(w_race, (b.dormant(con.race_torque, con.penetration) - drag) / j_r)
     if impact_velocity == "latched":
         b.der(v_imp_state, approach_velocity_rate(v_imp_state, con.normal_velocity,
                                                   con.penetration, tracking_rate=rate,
@@ -337,8 +340,9 @@ def _energy_outputs(b, con, stiffness, mount_dx, ring_v, mount_dv, base_v, mount
     """
     spring = stiffness * ca.fmax(con.penetration, 0.0) ** 1.5
     rates = {
-        "friction": con.heat_rate,
-        "contact": (con.f_normal - spring) * con.normal_velocity,
+        # zero out of contact, like the contact law (ComponentBuilder.dormant)
+        "friction": b.dormant(con.heat_rate, con.penetration),
+        "contact": b.dormant((con.f_normal - spring) * con.normal_velocity, con.penetration),
         "mount_damping": c_b * (mount_dv[0] ** 2 + mount_dv[1] ** 2),
         "race_drag": race_power,
     }
