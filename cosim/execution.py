@@ -460,8 +460,10 @@ def simulate(system: System, algorithm: MasterAlgorithm, *, stop_time: float,
     return _results(ts, report, _metadata(system, algorithm, stop_time, start_time))
 
 
-def _results(ts: TimeSeriesObserver, report: ExecutionReport, meta: dict) -> Results:
-    t, v = ts.arrays()
+def _results(ts: TimeSeriesObserver, report: ExecutionReport, meta: dict, *,
+             take: bool = True) -> Results:
+    """The run's :class:`Results`; ``take``: the rows are handed over from ``ts`` (not copied)."""
+    t, v = ts.take() if take else ts.arrays()
     meta = dict(meta)
     meta.update({"wall_time_s": report.wall_time, "steps_done": report.last_tick,
                  "n_steps": report.n_steps, "us_per_step": report.us_per_step,

@@ -144,6 +144,21 @@ class TimeSeriesObserver(Observer):
             return np.empty(0), np.empty((0, len(self.variables or ())))
         return self.time[: self.rows].copy(), self.data[: self.rows].copy()
 
+    def take(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(time, values)`` of the rows recorded, handed over: the observer keeps none.
+
+        For the end of a run: where every row was recorded these are the
+        recording's own arrays (no copy, so the rows are never held twice);
+        afterwards :meth:`arrays` is empty.
+        """
+        if not hasattr(self, "data") or self.rows != len(self.time):
+            t, v = self.arrays()
+        else:
+            t, v = self.time, self.data
+        self.time, self.data = t[:0], v[:0]
+        self.rows = 0
+        return t, v
+
 
 class StreamingObserver(TimeSeriesObserver):
     """Record signals like :class:`TimeSeriesObserver`, streaming chunks to writers.
@@ -241,6 +256,10 @@ class StreamingObserver(TimeSeriesObserver):
     def arrays(self) -> tuple[np.ndarray, np.ndarray]:
         """No rows are kept in memory: empty ``(time, values)`` arrays."""
         return np.empty(0), np.empty((0, len(self.variables or ())))
+
+    def take(self) -> tuple[np.ndarray, np.ndarray]:
+        """No rows are kept in memory: empty arrays (the counts stay as they are)."""
+        return self.arrays()
 
 
 def _bind_reads(variables, context) -> list[tuple]:

@@ -186,7 +186,7 @@ def execute_scenario(scenario: Scenario, *, quiet: bool | None = None,
     meta = _metadata(system, alg, ex_spec.stop_time, ex_spec.start_time)
     meta.update({"scenario": scenario.name, "scenario_origin": scenario.origin,
                  "scenario_text": scenario.text})
-    return _results(ts, report, meta)
+    return _results(ts, report, meta, take=recorder is None)  # a caller's recorder keeps its rows
 
 
 def _reference_results(scenario: Scenario, *, quiet: bool | None,
