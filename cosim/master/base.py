@@ -10,12 +10,12 @@ from __future__ import annotations
 
 import ctypes
 import math
-import os
 import threading
 from abc import ABC, abstractmethod
 from dataclasses import asdict, dataclass
 from typing import Callable, Literal, Mapping, Sequence
 
+from ..cores import usable_cores
 from ..scenario import ScenarioError
 from ..slaves import DISCARD, WARNING, FmuSlave, Slave, SlaveError
 from .ticks import TICKS_PER_SECOND, TickError, to_ticks
@@ -537,6 +537,6 @@ class StepPool:
 
 
 def _default_threads(n: int) -> int:
-    return max(1, min(n, os.cpu_count() or 1))
+    return max(1, min(n, usable_cores()))
 
 

@@ -319,8 +319,8 @@ def sweep(scenario: str | os.PathLike | Scenario,
         (by content hash, fetched once per worker cache) travel with the tasks
         (:mod:`rotorcosim.cosim.sweep.ship`).
     workers:
-        Worker processes of the local cluster (default ``os.cpu_count()``, so
-        2 on a 2-core machine), one thread each; ``0`` runs the points one
+        Worker processes of the local cluster (default: the cores this process
+        may use, :func:`~rotorcosim.cosim.cores.usable_cores`, so 2 on a 2-core machine), one thread each; ``0`` runs the points one
         after another in this process, without Dask.
     keep_runs:
         Write each point's ``results.csv``, ``results.h5``, ``summary.json``

@@ -47,6 +47,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Iterable, Iterator, Mapping
 
+from ..cores import usable_cores
+
 __all__ = ["FileRef", "Shipment", "ShipError", "fetch", "run_on_cluster", "worker_cache",
            "open_client", "LOCAL_CLUSTER_CONFIG", "DEFAULT_WINDOW"]
 
@@ -229,8 +231,8 @@ LOCAL_CLUSTER_CONFIG: dict[str, Any] = {"distributed.scheduler.allowed-failures"
 
 
 def _default_workers() -> int:
-    """One worker process per core (2 on a 2-core machine)."""
-    return max(1, os.cpu_count() or 2)
+    """One worker process per core this process may use (2 on a 2-core machine)."""
+    return usable_cores()
 
 
 @contextmanager
