@@ -187,6 +187,7 @@ def _serve(job_fd: int, ans_fd: int) -> int:
     with os.fdopen(job_fd, "rb") as jobs, os.fdopen(ans_fd, "wb") as answers:
         for line in jobs:
             path = line.decode().rstrip("\n")
+            function = kwargs = None  # the last job's data go before the next job's come
             try:
                 with open(path, "rb") as fh:
                     function, kwargs = pickle.load(fh)

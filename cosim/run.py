@@ -368,7 +368,7 @@ def _write_files(scn: Scenario, rf: RunFolder, results: Results, streamed, hook,
         csv_job = write_csv_aside(results, files["csv"])  # formatted on another core
         jobs.append(csv_job)
         if plotting:  # drawn while the HDF5 file and the summary are written
-            _submit_figures(worker, "run_figures", results, scn, out)
+            _submit_run_figures(worker, results, scn, out)
         write_hdf5(results, files["hdf5"])
         reached = float(results.time[-1]) if len(results) else None
         signals = signal_statistics(results)
@@ -394,12 +394,11 @@ def _write_files(scn: Scenario, rf: RunFolder, results: Results, streamed, hook,
             # post-processing needs the rows: read them back from the streamed file
             results = _loaded(files["hdf5"], results)
             if plotting:
-                _submit_figures(worker, "run_figures", results, scn, out)
+                _submit_run_figures(worker, results, scn, out)
         if hook is not None:
             figures = _run_hook(scn, hook, results, out, summary, final=rf.target)
         if plotting:
-            _submit_figures(worker, "spectrum_figures", results, scn, out,
-                            spectrum=figures.get("spectrum"))
+            _submit_spectrum(worker, results, scn, out, figures.get("spectrum"))
             drawn, errors = worker.finish()
             files.update(drawn)
             if errors:  # a figure must not lose the results
@@ -419,13 +418,30 @@ def _write_files(scn: Scenario, rf: RunFolder, results: Results, streamed, hook,
             "interrupted": interrupted}
 
 
-def _submit_figures(worker: FigureWorker, function: str, results: Results, scn: Scenario,
-                    out: Path, **kwargs) -> None:
-    """Hand ``plots.<function>`` of the signals ``[plots]`` names to ``worker``."""
+def _submit_run_figures(worker: FigureWorker, results: Results, scn: Scenario,
+                        out: Path) -> None:
+    """Hand ``plots.run_figures`` of the signals ``[plots]`` names to ``worker``."""
     if len(results) > 1:
         columns = {n: results[n] for n in scn.plots.signals if n in results}
-        worker.submit(function, time=results.time, columns=columns, spec=scn.plots,
-                      out_dir=out, **kwargs)
+        worker.submit("run_figures", time=results.time, columns=columns, spec=scn.plots,
+                      out_dir=out)
+
+
+def _submit_spectrum(worker: FigureWorker, results: Results, scn: Scenario, out: Path,
+                     spectrum: Mapping[str, Any] | None) -> None:
+    """Hand ``plots.spectrum_figures`` the rows it reads: the summary's window, if it has one."""
+    spec = scn.plots
+    if len(results) <= 1 or spec.force is None:
+        return
+    rows = slice(None)
+    if spectrum and spectrum.get("window_s") is not None:
+        from .contact_metrics import window
+
+        rows = window(results.time, tuple(float(x) for x in spectrum["window_s"]))
+    columns = {n: results[n][rows] for n in (spec.force, spec.angle)
+               if n is not None and n in results}
+    worker.submit("spectrum_figures", time=results.time[rows], columns=columns, spec=spec,
+                  out_dir=out, spectrum=spectrum)
 
 
 def _interrupt_text() -> str:
