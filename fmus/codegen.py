@@ -184,13 +184,19 @@ static const char *const REAL_NAMES[] = {{{", ".join(_c_string(n) for n in real_
 
 
 def _renamed(fun: ca.Function, name: str) -> ca.Function:
-    """The same function under another name (code generation uses the name)."""
+    """The same function under another name (code generation uses the name).
+
+    Scalar (SX) functions are built with common subexpressions merged
+    (``cse``): an expression that occurs twice, such as the whirl command at
+    the two RK4 midpoint stages, is evaluated once. The operations left are
+    the same, so the numbers are too.
+    """
     names_in = [fun.name_in(i) for i in range(fun.n_in())]
     names_out = [fun.name_out(i) for i in range(fun.n_out())]
     if fun.is_a("SXFunction"):
         args = [ca.SX.sym(n, fun.sparsity_in(i)) for i, n in enumerate(names_in)]
-    else:
-        args = [ca.MX.sym(n, fun.sparsity_in(i)) for i, n in enumerate(names_in)]
+        return ca.Function(name, args, fun.call(args), names_in, names_out, {"cse": True})
+    args = [ca.MX.sym(n, fun.sparsity_in(i)) for i, n in enumerate(names_in)]
     return ca.Function(name, args, fun.call(args), names_in, names_out)
 
 
