@@ -1,12 +1,18 @@
-"""Cold build time of the builtin FMUs and per-doStep cost of the Jeffcott FMU via fmpy.
+"""Cold build time of the builtin FMUs and the per-doStep cost of each through fmpy.
 
 Command::
 
     .venv/bin/python benchmarks/bench_fmu.py [--repeat 5] [--steps 20000]
+    .venv/bin/python benchmarks/bench_fmu.py --per-step-only   # the FMU cache as it is
 
 Builds every builtin component into an empty cache (cold), then a second time
 (cache hits), and times ``doStep`` alone and ``setReal + doStep + getReal`` on
-the Jeffcott FMU through fmpy's ``FMU2Slave`` (median over repeats).
+the Jeffcott FMU through fmpy's ``FMU2Slave`` (median over repeats). Then the
+CPU time of one ``doStep`` (h = 10 us) of every builtin FMU at its start state
+with its inputs zero (default build: 10 RK4 substeps), and of the three fig9
+FMUs with fig9's build options; the TDB out of contact (rotor at 20 % of the
+clearance) and in contact (pressed 5 um into the ring), where its contact
+law is skipped and evaluated (``ComponentBuilder.dormant``).
 """
 
 from __future__ import annotations
@@ -18,11 +24,68 @@ import tempfile
 import time
 
 
+def _slave(path):
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    md = read_model_description(str(path))
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path)),
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="bench")
+    fmu.instantiate()
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    return fmu, {v.name: v.valueReference for v in md.modelVariables}
+
+
+def step_cost(path, inputs=None, *, steps=2000, repeat=5, h=1e-5) -> float:
+    """Median CPU microseconds of one ``doStep(h)`` of a fresh instance with ``inputs`` held."""
+    fmu, vr = _slave(path)
+    if inputs:
+        fmu.setReal([vr[k] for k in inputs], list(inputs.values()))
+    t, out = 0.0, []
+    for _ in range(repeat):
+        c = time.process_time()
+        for _ in range(steps):
+            fmu.doStep(t, h)
+            t += h
+        out.append((time.process_time() - c) / steps * 1e6)
+    fmu.terminate()
+    fmu.freeInstance()
+    return statistics.median(out)
+
+
+def per_step_costs(repeat: int) -> None:
+    """Print the per-doStep CPU time of every builtin FMU and of fig9's three."""
+    from rotorcosim.fmus.builtin import builtin_fmu
+    from rotorcosim.models.registry import builtin_names
+    from rotorcosim.models.table1 import table1_parameters
+
+    print(f"\nCPU time of one doStep (h = 10 us), median of {repeat}, "
+          f"load {os.getloadavg()[0]:.1f}:")
+    for name in builtin_names():
+        print(f"  {name:<18} default build       {step_cost(builtin_fmu(name), repeat=repeat):7.2f} us")
+    c = table1_parameters("tdb")["clearance"]
+    fig9 = [("rotor", {"n_substeps": 4}, None, ""),
+            ("amb", {"n_substeps": 4, "pole_model": "independent"}, None, ""),
+            ("tdb", {"n_substeps": 10}, {"x_r": 0.2 * c, "vy_r": 0.01, "speed": 1000.0},
+             "out of contact"),
+            ("tdb", {"n_substeps": 10}, {"x_r": c + 5e-6, "speed": 1000.0}, "in contact")]
+    for name, build, inputs, note in fig9:
+        cost = step_cost(builtin_fmu(name, **build), inputs, repeat=repeat)
+        print(f"  {name:<18} fig9 build {note:<15} {cost:7.2f} us")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--steps", type=int, default=20000)
+    ap.add_argument("--per-step-only", action="store_true",
+                    help="only the per-doStep costs, with the FMU cache as it is")
     args = ap.parse_args()
+    if args.per_step_only:
+        per_step_costs(args.repeat)
+        return
     os.environ["ROTORCOSIM_CACHE"] = tempfile.mkdtemp(prefix="rotorcosim-bench-")
 
     from fmpy import extract, read_model_description
@@ -74,6 +137,7 @@ def main() -> None:
           f"{args.steps} steps)")
     fmu.terminate()
     fmu.freeInstance()
+    per_step_costs(args.repeat)
 
 
 if __name__ == "__main__":
