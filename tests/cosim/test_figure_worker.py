@@ -113,3 +113,62 @@ def test_disabled_draws_in_this_process(tmp_path, monkeypatch):
         fw.submit("pid_job", out_dir=tmp_path)
         files, errors = fw.finish()
     assert errors == [] and files["pid"].name == f"pid-{os.getpid()}.txt"
+
+
+@pytest.mark.slow
+def test_an_interrupt_while_the_figures_are_drawn_ends_the_figure_process(tmp_path, monkeypatch):
+    """The run returns partial at once; no figure, no temporary file, no process is left."""
+    import signal
+
+    from rotorcosim.cosim.figure_worker import _can_fork
+    from rotorcosim.cosim.run import RunInterrupted, run_scenario
+
+    if not _can_fork():
+        pytest.skip("fork is not available here")
+
+    def slow(time, columns, spec, out_dir):
+        from rotorcosim.cosim.results import atomic_write
+
+        with atomic_write(out_dir / "orbit.png", "wb"):
+            (out_dir.parent / "drawing").write_text("")
+            import time as _time
+
+            _time.sleep(60)
+        return {}
+
+    monkeypatch.setattr(plots, "run_figures", slow)
+    previous = signal.signal(signal.SIGALRM, lambda *a: (_ for _ in ()).throw(KeyboardInterrupt))
+    t0 = time.monotonic()
+    try:
+        monkeypatch.setattr(FigureWorker, "finish", _finish_when_drawing(FigureWorker.finish,
+                                                                         tmp_path))
+        with pytest.raises(RunInterrupted) as info:
+            run_scenario("jeffcott", out_dir=tmp_path / "out", quiet=True)
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0, 0)
+        signal.signal(signal.SIGALRM, previous)
+    assert time.monotonic() - t0 < 30
+    assert info.value.written
+    out = tmp_path / "out"
+    summary = info.value.result.summary
+    assert summary["status"] == "partial" and "figures" in summary["error"]
+    assert sorted(p.name for p in out.iterdir()) == sorted(summary["manifest"])
+    assert not (out / "orbit.png").exists()
+    assert not [p for p in tmp_path.rglob("*") if p.name.endswith(".tmp")]
+    with pytest.raises(ChildProcessError):
+        os.waitpid(-1, os.WNOHANG)  # every child of this process was reaped
+
+
+def _finish_when_drawing(finish, tmp_path):
+    """``FigureWorker.finish`` interrupted (an alarm) while the figure is being drawn."""
+    import signal
+
+    def wrapped(self):
+        if self.forked:
+            deadline = time.monotonic() + 30
+            while not (tmp_path / "drawing").exists() and time.monotonic() < deadline:
+                time.sleep(0.02)
+            signal.setitimer(signal.ITIMER_REAL, 0.3, 0.3)
+        return finish(self)
+
+    return wrapped
