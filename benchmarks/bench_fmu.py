@@ -24,7 +24,8 @@ import tempfile
 import time
 
 
-def _slave(path):
+def fmu_slave(path):
+    """An initialized fmpy ``FMU2Slave`` of the FMU at ``path`` and its value references by name."""
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
 
@@ -40,7 +41,7 @@ def _slave(path):
 
 def step_cost(path, inputs=None, *, steps=2000, repeat=5, h=1e-5) -> float:
     """Median CPU microseconds of one ``doStep(h)`` of a fresh instance with ``inputs`` held."""
-    fmu, vr = _slave(path)
+    fmu, vr = fmu_slave(path)
     if inputs:
         fmu.setReal([vr[k] for k in inputs], list(inputs.values()))
     t, out = 0.0, []
@@ -88,9 +89,6 @@ def main() -> None:
         return
     os.environ["ROTORCOSIM_CACHE"] = tempfile.mkdtemp(prefix="rotorcosim-bench-")
 
-    from fmpy import extract, read_model_description
-    from fmpy.fmi2 import FMU2Slave
-
     from rotorcosim.fmus import build_fmu, last_build_info
     from rotorcosim.models.registry import builtin_component, builtin_names
 
@@ -106,15 +104,7 @@ def main() -> None:
     warm = time.perf_counter() - t0
     print(f"cold build of {len(paths)} builtin FMUs: {cold:.2f} s; again (cache hits): {warm:.2f} s")
 
-    path = str(paths["jeffcott"])
-    md = read_model_description(path)
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(path),
-                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="bench")
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    fmu.instantiate()
-    fmu.setupExperiment(startTime=0.0)
-    fmu.enterInitializationMode()
-    fmu.exitInitializationMode()
+    fmu, vr = fmu_slave(paths["jeffcott"])
     h = 1e-5
     t = 0.0
     only, full = [], []

@@ -46,16 +46,9 @@ def uniform_table1(n: int):
 
 def time_dostep(path, steps: int, dt: float) -> float:
     """Median wall time of one ``doStep`` (s) over three runs of ``steps`` steps."""
-    from fmpy import extract, read_model_description
-    from fmpy.fmi2 import FMU2Slave
+    from bench_fmu import fmu_slave
 
-    md = read_model_description(str(path))
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path)),
-                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="bench")
-    fmu.instantiate()
-    fmu.setupExperiment(startTime=0.0)
-    fmu.enterInitializationMode()
-    fmu.exitInitializationMode()
+    fmu, _ = fmu_slave(path)
     runs, t = [], 0.0
     for _ in range(3):
         t0 = time.perf_counter()

@@ -2,37 +2,18 @@
 
 import dataclasses
 
-import casadi as ca
 import numpy as np
 import pytest
 from fmpy import simulate_fmu
 
 from rotorcosim.fmus import build_fmu
-from rotorcosim.models.component import ComponentBuilder
 
-
-def _bouncer():
-    """A mass on a spring, pushed into a Hertzian wall at ``x = gap`` by the input ``f``."""
-    b = ComponentBuilder("bouncer")
-    k = b.parameter("k", 1e4)
-    kc = b.parameter("kc", 1e9)
-    gap = b.parameter("gap", 1e-3)
-    f = b.input("f")
-    x = b.state("x")
-    v = b.state("v")
-    pen = x - gap
-    wall = -kc * ca.fmax(pen, 0.0) ** 1.5 * (1.0 + 0.3 * ca.tanh(v / 0.01))
-    b.der(x, v)
-    b.der(v, f - k * x + b.dormant(wall, pen))
-    b.output("x_out", x)
-    b.output("v_out", v)
-    b.output("wall", wall)
-    return b.build()
+from dormant_support import bouncer
 
 
 @pytest.mark.slow
 def test_with_and_without_the_quiet_substep_the_same_bits(tmp_path):
-    c = _bouncer()
+    c = bouncer()
     plain = dataclasses.replace(c, f_quiet=None, guard=None)
     paths = [build_fmu(c, tmp_path / "quiet", n_substeps=10),
              build_fmu(plain, tmp_path / "plain", n_substeps=10)]

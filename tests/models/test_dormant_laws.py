@@ -1,35 +1,19 @@
 """Dormant laws: ``f`` as if written inline, ``f_quiet`` equal to it wherever the guard is negative."""
 
-import casadi as ca
 import numpy as np
 import pytest
 
 from rotorcosim.models.bearings.tdb import tdb
-from rotorcosim.models.component import ComponentBuilder, ComponentError
+from rotorcosim.models.component import ComponentError
 from rotorcosim.models.simulate import rk4_quiet_step_function, rk4_step_function
 from rotorcosim.models.table1 import table1_parameters
 
-
-def _bouncer(dormant: bool):
-    """A mass on a spring that hits a Hertzian wall at ``x = gap``."""
-    b = ComponentBuilder("bouncer")
-    k = b.parameter("k", 1e4)
-    kc = b.parameter("kc", 1e9)
-    gap = b.parameter("gap", 1e-3)
-    f = b.input("f")
-    x = b.state("x")
-    v = b.state("v")
-    pen = x - gap
-    wall = -kc * ca.fmax(pen, 0.0) ** 1.5 * (1.0 + 0.3 * ca.tanh(v / 0.01))
-    b.der(x, v)
-    b.der(v, f - k * x + (b.dormant(wall, pen) if dormant else wall))
-    b.output("wall", wall)
-    return b.build()
+from dormant_support import bouncer
 
 
 def test_f_is_the_inline_law_bit_for_bit_and_only_dormant_components_get_f_quiet():
     rng = np.random.default_rng(3)
-    inline, dormant = _bouncer(False), _bouncer(True)
+    inline, dormant = bouncer(False), bouncer(True)
     assert inline.f_quiet is None and inline.guard is None
     assert dormant.f_quiet is not None
     p = inline.parameter_vector()
@@ -48,7 +32,7 @@ def test_f_is_the_inline_law_bit_for_bit_and_only_dormant_components_get_f_quiet
 
 
 def test_the_quiet_rk4_substep_is_the_full_one_where_no_stage_touches_the_law():
-    c = _bouncer(True)
+    c = bouncer(True)
     full, quiet = rk4_step_function(c), rk4_quiet_step_function(c)
     p = c.parameter_vector()
     h = 1e-5
@@ -66,7 +50,7 @@ def test_the_quiet_rk4_substep_is_the_full_one_where_no_stage_touches_the_law():
 
 
 def test_a_nan_guard_counts_as_engaged():
-    c = _bouncer(True)
+    c = bouncer(True)
     _, n = rk4_quiet_step_function(c)(0.0, [np.nan, 0.0], [], [0.0], [0.0],
                                        c.parameter_vector(), 1e-5)
     assert float(n) == 4
@@ -74,7 +58,7 @@ def test_a_nan_guard_counts_as_engaged():
 
 def test_no_quiet_step_without_a_dormant_law():
     with pytest.raises(ComponentError, match="no dormant law"):
-        rk4_quiet_step_function(_bouncer(False))
+        rk4_quiet_step_function(bouncer(False))
 
 
 @pytest.mark.parametrize("race", ["fixed", "rotating"])
