@@ -142,7 +142,18 @@ def cmd_export_ssp(args) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
+#: commands defined here; the others' parsers (sweep, stability, optimize) are imported
+#: only when one of them (or none, for the help) is asked for
+CORE_COMMANDS = ("build", "validate", "info", "run", "export-ssp")
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The command line; for one of :data:`CORE_COMMANDS`, without the other modules' commands.
+
+    ``command``: the command that will be parsed (``None``: all commands, e.g. for
+    ``--help``). ``rotorcosim run`` so does not import the sweep, stability and
+    optimization modules (a fifth of its start-up).
+    """
     from .. import __version__
 
     p = argparse.ArgumentParser(
@@ -218,6 +229,8 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("out", metavar="OUT", help="output .ssp or .ssd path")
     e.set_defaults(func=cmd_export_ssp)
 
+    if command in CORE_COMMANDS:
+        return p
     from ..cosim.sweep import add_sweep_parser
     from .stability import add_stability_parser
 
@@ -231,7 +244,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     pin_blas_threads()
-    parser = build_parser()
+    words = sys.argv[1:] if argv is None else argv
+    parser = build_parser(next((w for w in words if not w.startswith("-")), None))
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
