@@ -92,10 +92,15 @@ class FigureWorker:
         if self._pid is None:
             self._local.append(_draw(function, kwargs))
             return
-        fd, path = tempfile.mkstemp(dir=self._spool, suffix=".pickle")
-        with os.fdopen(fd, "wb") as fh:
-            pickle.dump((function, kwargs), fh, protocol=pickle.HIGHEST_PROTOCOL)
-        os.write(self._job_fd, (path + "\n").encode())
+        try:
+            fd, path = tempfile.mkstemp(dir=self._spool, suffix=".pickle")
+            with os.fdopen(fd, "wb") as fh:
+                pickle.dump((function, kwargs), fh, protocol=pickle.HIGHEST_PROTOCOL)
+            os.write(self._job_fd, (path + "\n").encode())
+        except OSError as exc:  # the disk is full, or the process is gone (a closed pipe)
+            self._local.append(("error", f"{function}: cannot hand it to the figure "
+                                         f"process ({exc})"))
+            return
         self._jobs += 1
 
     def finish(self) -> tuple[dict[str, Path], list[str]]:
@@ -111,7 +116,7 @@ class FigureWorker:
                     for _ in range(self._jobs):
                         try:
                             answers.append(pickle.load(fh))
-                        except EOFError:
+                        except (EOFError, pickle.UnpicklingError):
                             answers.append(("error", "the figure process ended before "
                                                      "drawing every figure"))
                             break

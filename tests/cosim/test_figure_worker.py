@@ -172,3 +172,17 @@ def _finish_when_drawing(finish, tmp_path):
         return finish(self)
 
     return wrapped
+
+
+def test_a_figure_process_that_died_is_reported_not_raised(tmp_path):
+    import signal
+
+    t, cols = _columns()
+    fw = FigureWorker()
+    if not fw.forked:
+        pytest.skip("fork is not available here")
+    os.kill(fw._pid, signal.SIGKILL)
+    os.waitpid(fw._pid, 0)  # gone: its end of the job pipe is closed
+    fw.submit("run_figures", time=t, columns=cols, spec=SPEC, out_dir=tmp_path)
+    files, errors = fw.finish()
+    assert files == {} and len(errors) == 1 and "figure process" in errors[0]
