@@ -246,7 +246,9 @@ def run_scenario(scenario: str | Path | Scenario, *, out_dir: str | Path,
     quiet:
         ``True``: no progress bar; ``False``: always; ``None``: only on a TTY.
     plots:
-        Write the figures the scenario's ``[plots]`` table asks for.
+        Write the figures the scenario's ``[plots]`` table asks for (drawn in a
+        second process started with the run, :mod:`.figure_worker`; complete
+        when this returns).
     fmu_resolver:
         How ``builtin:NAME`` components are made (default: build the FMU from
         ``rotorcosim.models.registry``); see
