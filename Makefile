@@ -1,7 +1,7 @@
 # Two entry points, each doing its own set-up in .venv (works where the system
 # Python refuses global installs, PEP 668):
 #   make run    install, then run the main job (rotorcosim run, default scenario)
-#   make test   install with test extras, then run the test suite
+#   make test   install with test extras, then run the test suite on every core (pytest-xdist)
 #   make test-fast   the same without the tests marked slow (notebooks, long co-simulations)
 PYTHON ?= python3
 VENV ?= .venv
@@ -22,7 +22,7 @@ run: $(STAMP)
 	$(BIN)/rotorcosim run $(ARGS)
 
 test: $(STAMP)
-	$(BIN)/python -m pytest $(PYTEST_ARGS)
+	$(BIN)/python -m pytest -n auto $(PYTEST_ARGS)
 
 test-fast: $(STAMP)
 	$(BIN)/python -m pytest -m "not slow" -n auto $(PYTEST_ARGS)
