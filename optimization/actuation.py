@@ -402,20 +402,41 @@ class StartTask:
 
 
 # (token, angles, ...) -> (solver, bounds) of the latest passes solved in this process
+# key -> (solver, bounds) of the latest passes solved in this process
 _SOLVERS: OrderedDict = OrderedDict()
 
 
-def _solver(task: StartTask):
-    key = (task.token, task.actuators, task.angles, task.u_bounce, task.weights, task.ipopt)
+def solve_cached(key, build, z0: np.ndarray) -> tuple[np.ndarray, float, str, bool, int, float]:
+    """Solve the NLP ``build()`` makes (``(solver, lbx, ubx, lbg, ubg)``) from ``z0``.
+
+    The solver is built once per ``key`` in each process and kept for the two
+    latest keys (the passes of one multi-start). Returns ``(z, effort,
+    return_status, success, iterations, wall_time_s)``.
+    """
     hit = _SOLVERS.get(key)
     if hit is None:
-        nlp, lbx, ubx, lbg, ubg = _nlp(task.problem, task.actuators, np.asarray(task.angles),
-                                       task.u_bounce, task.weights)
-        hit = (ca.nlpsol("actuation", "ipopt", nlp, dict(task.ipopt)), lbx, ubx, lbg, ubg)
-        _SOLVERS[key] = hit
+        hit = _SOLVERS[key] = build()
         while len(_SOLVERS) > 2:
             _SOLVERS.popitem(last=False)
-    return hit
+    solver, lbx, ubx, lbg, ubg = hit
+    t0 = time.perf_counter()
+    sol = solver(x0=z0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+    st = solver.stats()
+    return (np.asarray(sol["x"]).reshape(-1), float(sol["f"]), str(st["return_status"]),
+            bool(st["success"]), int(st["iter_count"]), time.perf_counter() - t0)
+
+
+def ipopt_options(options: ActuationOptions) -> dict[str, Any]:
+    """IPOPT settings of the actuation multi-starts: silent, ``options``' limits."""
+    return {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+            "ipopt.max_iter": int(options.max_iter), "ipopt.tol": options.tol,
+            "ipopt.constr_viol_tol": 1e-9}
+
+
+def _build_solver(task: StartTask):
+    nlp, lbx, ubx, lbg, ubg = _nlp(task.problem, task.actuators, np.asarray(task.angles),
+                                   task.u_bounce, task.weights)
+    return ca.nlpsol("actuation", "ipopt", nlp, dict(task.ipopt)), lbx, ubx, lbg, ubg
 
 
 def _scaled_actuation(ap: ActuationProblem, x: np.ndarray) -> Actuation:
@@ -433,12 +454,8 @@ def _initial_point(task: StartTask) -> np.ndarray:
 
 def solve_start(task: StartTask) -> tuple[np.ndarray, float, str, bool, int, float]:
     """Solve one start: ``(z, effort, return_status, success, iterations, wall_time_s)``."""
-    solver, lbx, ubx, lbg, ubg = _solver(task)
-    t0 = time.perf_counter()
-    sol = solver(x0=_initial_point(task), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-    st = solver.stats()
-    return (np.asarray(sol["x"]).reshape(-1), float(sol["f"]), str(st["return_status"]),
-            bool(st["success"]), int(st["iter_count"]), time.perf_counter() - t0)
+    key = (task.token, task.actuators, task.angles, task.u_bounce, task.weights, task.ipopt)
+    return solve_cached(key, lambda: _build_solver(task), _initial_point(task))
 
 
 def optimize_actuation(ap: ActuationProblem, *, actuators: Actuators = "tdb",
@@ -493,9 +510,7 @@ def optimize_actuation(ap: ActuationProblem, *, actuators: Actuators = "tdb",
     starts = _start_points(ap, actuators, options)
     stats: list[StartStatistics] = []
     best = None
-    ipopt = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
-             "ipopt.max_iter": int(options.max_iter), "ipopt.tol": options.tol,
-             "ipopt.constr_viol_tol": 1e-9}
+    ipopt = ipopt_options(options)
     token = uuid.uuid4().hex   # names this problem in the solver cache of each process
     for _pass in range(int(options.refinements) + 1):
         seeds = starts if best is None else [best[0][:4]]  # exchange passes: warm start

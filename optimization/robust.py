@@ -33,7 +33,6 @@ from __future__ import annotations
 import math
 import time
 import uuid
-from collections import OrderedDict
 from dataclasses import dataclass, replace
 from typing import Any, Sequence
 
@@ -44,8 +43,8 @@ from ..models.component import ComponentError
 
 from .actuation import (Actuation, ActuationOptions, ActuationProblem, Actuators,
                         StartStatistics, StartsMap, _start_points, _violating_minima,
-                        assess_actuation, block_start, bounce_threshold, recovery_block,
-                        stack_constraints)
+                        assess_actuation, block_start, bounce_threshold, ipopt_options,
+                        recovery_block, solve_cached, stack_constraints)
 
 __all__ = ["RobustInfeasible", "probes", "probe_actuation", "ModelCheck", "RobustResult",
            "RobustTask", "solve_robust_start", "optimize_robust"]
@@ -182,23 +181,10 @@ def _robust_nlp(task: RobustTask):
         lbg, ubg
 
 
-_SOLVERS: OrderedDict = OrderedDict()
-
-
 def solve_robust_start(task: RobustTask) -> tuple[np.ndarray, float, str, bool, int, float]:
     """Solve one start: ``(z, effort, return_status, success, iterations, wall_time_s)``."""
     key = (task.token, task.actuators, task.probes, task.angles)
-    hit = _SOLVERS.get(key)
-    if hit is None:
-        hit = _SOLVERS[key] = _robust_nlp(task)
-        while len(_SOLVERS) > 2:
-            _SOLVERS.popitem(last=False)
-    solver, lbx, ubx, lbg, ubg = hit
-    t0 = time.perf_counter()
-    sol = solver(x0=task.z0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-    st = solver.stats()
-    return (np.asarray(sol["x"]).reshape(-1), float(sol["f"]), str(st["return_status"]),
-            bool(st["success"]), int(st["iter_count"]), time.perf_counter() - t0)
+    return solve_cached(key, lambda: _robust_nlp(task), task.z0)
 
 
 def _z0(problems, prb, angles, x0, eps_max, f_max) -> np.ndarray:
@@ -235,9 +221,7 @@ def _solve(names, problems, actuators, prb, options, starts_map, stats):
     base = tuple(float(a) for a in np.linspace(0.0, 2 * math.pi, int(options.angles),
                                                endpoint=False))
     angles = [[base for _ in prb] for _ in problems]
-    ipopt = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
-             "ipopt.max_iter": int(options.max_iter), "ipopt.tol": options.tol,
-             "ipopt.constr_viol_tol": 1e-9}
+    ipopt = ipopt_options(options)
     token = uuid.uuid4().hex
     best = act = None
     for _pass in range(int(options.refinements) + 1):
