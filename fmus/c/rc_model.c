@@ -11,7 +11,7 @@
 
 #include "rc_model.h"
 
-static int set_msg(Model *m, const char *fmt, ...) {
+int rc_msg(Model *m, const char *fmt, ...) {
     va_list ap;
     va_start(ap, fmt);
     vsnprintf(m->msg, sizeof m->msg, fmt, ap);
@@ -44,7 +44,7 @@ int rc_outputs(Model *m) {
     m->arg[3] = m->d.u;
     m->arg[4] = m->d.p;
     m->res[0] = m->y;
-    if (RC_OUT(m->arg, m->res, m->iw, m->w, 0)) return set_msg(m, "output evaluation failed at t=%g", t);
+    if (RC_OUT(m->arg, m->res, m->iw, m->w, 0)) return rc_msg(m, "output evaluation failed at t=%g", t);
     m->y_valid = 1;
     return 0;
 }
@@ -59,7 +59,7 @@ int rc_output_derivatives(Model *m, double *ydot) {
     m->arg[5] = m->d.p;
     m->res[0] = ydot;
     if (RC_DOUT(m->arg, m->res, m->iw, m->w, 0))
-        return set_msg(m, "output derivative evaluation failed at t=%g", t);
+        return rc_msg(m, "output derivative evaluation failed at t=%g", t);
     return 0;
 }
 
@@ -116,11 +116,11 @@ static int substep(Model *m, double t, double h, double t0) {
         m->arg[3] = m->d.xd; m->arg[4] = m->ustage; m->arg[5] = m->d.du;
         m->arg[6] = m->d.p; m->arg[7] = &hh;
         m->res[0] = m->rhs;
-        if (RC_RES(m->arg, m->res, m->iw, m->w, 0)) return set_msg(m, "residual evaluation failed at t=%g", t);
+        if (RC_RES(m->arg, m->res, m->iw, m->w, 0)) return rc_msg(m, "residual evaluation failed at t=%g", t);
         m->res[0] = m->jac;
-        if (RC_JAC(m->arg, m->res, m->iw, m->w, 0)) return set_msg(m, "Jacobian evaluation failed at t=%g", t);
+        if (RC_JAC(m->arg, m->res, m->iw, m->w, 0)) return rc_msg(m, "Jacobian evaluation failed at t=%g", t);
         if (lu_solve(m->jac, m->rhs, m->piv, N_X))
-            return set_msg(m, "implicit step: singular Newton matrix at t=%g", t);
+            return rc_msg(m, "implicit step: singular Newton matrix at t=%g", t);
         err = 0.0;
         for (i = 0; i < N_X; i++) {
             double e;
@@ -133,7 +133,7 @@ static int substep(Model *m, double t, double h, double t0) {
             return 0;
         }
     }
-    return set_msg(m, "implicit step: Newton did not converge in %d iterations at t=%g "
+    return rc_msg(m, "implicit step: Newton did not converge in %d iterations at t=%g "
                       "(scaled correction %g); reduce the step or increase n_substeps",
                    RC_NEWTON_MAX_ITER, t, err);
 }
@@ -174,14 +174,14 @@ static int substep(Model *m, double t, double h, double t0) {
         m->res[1] = &engaged;
         int failed = RC_STEP_QUIET(m->arg, m->res, m->iw, m->w, 0);
         m->res[1] = 0;
-        if (failed) return set_msg(m, "step evaluation failed at t=%g", t);
+        if (failed) return rc_msg(m, "step evaluation failed at t=%g", t);
         if (engaged == 0.0) {
             memcpy(m->d.x, xnew, sizeof(double) * N_X);
             return 0;
         }
     }
 #endif
-    if (RC_STEP(m->arg, m->res, m->iw, m->w, 0)) return set_msg(m, "step evaluation failed at t=%g", t);
+    if (RC_STEP(m->arg, m->res, m->iw, m->w, 0)) return rc_msg(m, "step evaluation failed at t=%g", t);
     memcpy(m->d.x, xnew, sizeof(double) * N_X);
     return 0;
 }
@@ -224,11 +224,11 @@ static int non_finite_state(Model *m, const char *api, double t0, double t1) {
         if (fabs(v) > vbig) { vbig = fabs(v); big = k; }
     }
     if (big < 0)
-        return set_msg(m, "%s: the state became non-finite in [%g, %g]: first non-finite state "
+        return rc_msg(m, "%s: the state became non-finite in [%g, %g]: first non-finite state "
                        "%s = %g; the step is too large for this model", api, t0, t1,
                        rc_vr_name((unsigned)(VR_X + j)), m->d.x[j]);
     v = big < N_P ? m->d.p[big] : m->d.u[big - N_P];
-    return set_msg(m, "%s: the state became non-finite in [%g, %g]: first non-finite state "
+    return rc_msg(m, "%s: the state became non-finite in [%g, %g]: first non-finite state "
                    "%s = %g; largest parameter or input: %s = %g (an extreme value there "
                    "overflows the model; with sensible values the step is too large)", api, t0,
                    t1, rc_vr_name((unsigned)(VR_X + j)), m->d.x[j], rc_vr_name((unsigned)big), v);
@@ -238,7 +238,7 @@ int rc_exit_initialization(Model *m) {
 #if HAS_CLOCK
     double Ts = sample_period(m);
     if (!(Ts > 0.0) || !isfinite(Ts))
-        return set_msg(m, "sample period %s must be > 0, found %g", REAL_NAMES[VR_P + CLOCK_PARAM], Ts);
+        return rc_msg(m, "sample period %s must be > 0, found %g", REAL_NAMES[VR_P + CLOCK_PARAM], Ts);
     m->d.next_tick = (long long)ceil(m->d.t / Ts - 1e-9);
 #endif
     m->y_valid = 0;

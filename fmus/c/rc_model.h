@@ -90,6 +90,13 @@ void rc_set_defaults(Model *m);
 /* Name of a Real value reference ("?" when out of range). */
 const char *rc_vr_name(unsigned vr);
 
+/* Write a printf-style message into m->msg; returns -1 (the error return of the rc_ functions). */
+int rc_msg(Model *m, const char *fmt, ...)
+#ifdef __GNUC__
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+
 /* Make m->y the outputs at the current time and inputs; 0 on success. */
 int rc_outputs(Model *m);
 
