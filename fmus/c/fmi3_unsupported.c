@@ -7,6 +7,11 @@
 
 #include <string.h>
 
+/* The stubs fail whatever their arguments are: their parameters go unused by design. */
+#if defined(__GNUC__)
+#pragma GCC diagnostic ignored "-Wunused-parameter"
+#endif
+
 #include "fmi3_instance.h"
 #include "rc_registry.h"
 
