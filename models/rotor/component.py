@@ -44,6 +44,15 @@ __all__ = ["SPEED_OUTPUT", "rigid_rotor_component", "rotor_fe_component"]
 SPEED_OUTPUT = "speed_out"
 
 
+def _station_outputs(b, stations, x, y, vx, vy) -> None:
+    """Displacement and velocity outputs of a rigid plane, the same at every station."""
+    for s in stations:
+        b.output(f"x_{s}", x, unit="m", description=f"rotor displacement at {s}, x")
+        b.output(f"y_{s}", y, unit="m", description=f"rotor displacement at {s}, y")
+        b.output(f"vx_{s}", vx, unit="m/s", description=f"rotor velocity at {s}, x")
+        b.output(f"vy_{s}", vy, unit="m/s", description=f"rotor velocity at {s}, y")
+
+
 def _speed_params(b: ComponentBuilder, speed: float, gravity: float):
     sp = b.parameter("speed", speed, unit="rad/s", tunable=True,
                      description="rotor speed Omega (change between steps for slow speed changes)")
@@ -110,11 +119,7 @@ def rigid_rotor_component(*, name: str = "rotor", mass: float = 3.25,
     b.der(y, vy)
     b.der(vx, (sum(fx) + fux) / m)
     b.der(vy, (sum(fy) + fuy) / m - g)
-    for s in stations:
-        b.output(f"x_{s}", x, unit="m", description=f"rotor displacement at {s}, x")
-        b.output(f"y_{s}", y, unit="m", description=f"rotor displacement at {s}, y")
-        b.output(f"vx_{s}", vx, unit="m/s", description=f"rotor velocity at {s}, x")
-        b.output(f"vy_{s}", vy, unit="m/s", description=f"rotor velocity at {s}, y")
+    _station_outputs(b, stations, x, y, vx, vy)
     b.output("angle", ang, unit="rad", description="rotor angle speed * time")
     b.output(SPEED_OUTPUT, sp, unit="rad/s", description="rotor speed")
     return b.build()
@@ -375,11 +380,7 @@ def _rigid_free(name, mass, ecc, phase, speed, gravity, stations, polar_inertia)
     b.der(vy, terms.acc[1])
     b.der(theta, omega)
     b.der(omega, terms.alpha)
-    for s in stations:
-        b.output(f"x_{s}", x, unit="m", description=f"rotor displacement at {s}, x")
-        b.output(f"y_{s}", y, unit="m", description=f"rotor displacement at {s}, y")
-        b.output(f"vx_{s}", vx, unit="m/s", description=f"rotor velocity at {s}, x")
-        b.output(f"vy_{s}", vy, unit="m/s", description=f"rotor velocity at {s}, y")
+    _station_outputs(b, stations, x, y, vx, vy)
     b.output("angle", theta, unit="rad", description="rotor angle (state)")
     b.output(SPEED_OUTPUT, omega, unit="rad/s", description="rotor speed (state)")
     _energy_outputs(b, stations, list(zip(fx, fy)), [(vx, vy)] * len(stations), torques, drive,
