@@ -52,8 +52,16 @@ being negative: with the effective unbalance ``U_eff = U + F - Z_a T H_c eps e^{
 The NLP imposes ``tau(theta_j) >= margin`` (``margin`` a fraction of the
 unbalance force) on ``n_angles`` contact angles with ``delta_j`` as variables
 and ``N(theta_j, delta_j) = 0`` as equalities (semi-infinite constraint by
-discretization), then checks ``tau`` on a fine grid and adds the worst angles
-until the fine-grid minimum holds (exchange method).
+discretization), then checks ``tau`` on a fine grid (exchange method). Each
+violating local minimum found there is tracked from the next pass on: its angle
+``theta*`` and penetration become variables, held at the minimum by
+``N = 0`` and the stationarity of ``tau`` along it, ``tau_theta N_delta -
+tau_delta N_theta = 0``, with ``tau(theta*) >= margin`` (local reduction of the
+semi-infinite constraint, :class:`AngleSet`). The constraint then sits at the
+minimum wherever the actuation moves it, instead of at a fixed angle that the
+next pass finds a fraction of a degree off (fig9, TDB whirl: one exchange pass
+where fixed angles took all four and still left the minimum 8e-6 of the margin
+short on a 0.01 deg grid).
 
 Further constraints: orbit A (eq 49-50) under the actuation stays contact-free,
 ``|w_A - T H_c eps e^{i phi_w}| <= c_rb - orbit_gap_margin`` (``w_A`` a variable
@@ -105,7 +113,8 @@ from .actuation_balance import (ActuationAssessment, ActuationProblem, RubEquili
                                 _orbit_function, actuation_problem,
                                 _penetration_solver, _s_start, _scan, assess_actuation,
                                 bounce_threshold, contact_free_orbit, effective_unbalance,
-                                passive_rub_force, rub_balance_function, tangential_deficit)
+                                passive_rub_force, rub_balance_function, rub_minimum_function,
+                                tangential_deficit)
 from .actuation_command import Actuation
 # _cx is imported from here by .schedule
 from .actuation_plant import (ActuationLimits, AMBModel, SynchronousAMB, TDBDrive, _c,  # noqa: F401
@@ -120,7 +129,7 @@ __all__ = ["Variant", "AMBModel", "Actuators", "SynchronousAMB", "TDBDrive", "Ac
            "ActuationAssessment",
            "assess_actuation", "predict_recovery", "bounce_threshold", "ActuationOptions",
            "StartStatistics", "ActuationResult", "optimize_actuation", "StartTask",
-           "solve_start", "StartsMap"]
+           "solve_start", "StartsMap", "AngleSet"]
 
 # =============================================================================
 # prediction for a given actuation
@@ -238,7 +247,8 @@ class ActuationResult:
     starts:
         Statistics of every start of every exchange pass.
     angles_rad:
-        The contact angles of the final pass.
+        The contact angles of the final pass: its fixed angles and the angles of
+        the minima it tracked (:class:`AngleSet`), at the optimum.
     wall_time_s:
         Total.
     """
@@ -258,27 +268,94 @@ class ActuationResult:
         return self.assessment.recovers
 
 
-def recovery_block(ap: ActuationProblem, act, angles: np.ndarray, u_bounce: float,
+@dataclass(frozen=True)
+class AngleSet:
+    """Where a :func:`recovery_block` imposes ``tau >= margin``: fixed angles and tracked minima.
+
+    ``fixed``: contact angles (rad), each with its own penetration variable.
+    ``windows``: ``(lo, hi)`` intervals (rad), each holding one local minimum
+    of ``tau`` found by the exchange check. A window's angle is a variable of
+    the NLP, held at the minimum by the stationarity of ``tau`` along the
+    normal balance, so the constraint follows the minimum as the actuation
+    moves instead of being chased by further passes of fixed angles.
+    """
+
+    fixed: tuple[float, ...]
+    windows: tuple[tuple[float, float], ...] = ()
+
+    @classmethod
+    def grid(cls, n: int) -> "AngleSet":
+        """``n`` fixed angles evenly over a revolution."""
+        return cls(tuple(float(a) for a in np.linspace(0.0, 2 * math.pi, int(n),
+                                                       endpoint=False)))
+
+    def with_minima(self, minima, half_width: float) -> "AngleSet":
+        """This set with a window of ``+-half_width`` around each of ``minima`` (rad).
+
+        A minimum inside a window already tracked gets a fixed angle instead (the
+        window's minimum left it, or it holds two).
+        """
+        fixed, windows = list(self.fixed), list(self.windows)
+        for t in minima:
+            if any(_in_window(t, w) for w in windows):
+                fixed.append(float(t))
+            else:
+                windows.append((float(t) - half_width, float(t) + half_width))
+        return AngleSet(tuple(sorted(fixed)), tuple(windows))
+
+    def followed(self, thetas) -> "AngleSet | None":
+        """The windows re-centred on ``thetas`` (the tracked minima at a solution), if any
+        of them reached its window's edge; ``None`` if every minimum stayed inside.
+
+        A minimum on the edge means the window, not the physics, held it: the
+        constraint would otherwise tie the actuation to where the minimum may lie.
+        """
+        edge = [min(t - w[0], w[1] - t) < 1e-9 * (w[1] - w[0]) for t, w in zip(thetas,
+                                                                                self.windows)]
+        if not any(edge):
+            return None
+        return AngleSet(self.fixed, tuple(
+            (float(t) - 0.5 * (w[1] - w[0]), float(t) + 0.5 * (w[1] - w[0])) if e else w
+            for t, w, e in zip(thetas, self.windows, edge)))
+
+    def tracked(self, z_block: np.ndarray) -> np.ndarray:
+        """The tracked minima's angles in a :func:`recovery_block`'s variables ``z_block``."""
+        M, W = len(self.fixed), len(self.windows)
+        return np.asarray(z_block[M + 2:M + 2 + W], dtype=float)
+
+    def __len__(self) -> int:
+        return len(self.fixed) + len(self.windows)
+
+
+def _in_window(t: float, w: tuple[float, float]) -> bool:
+    c, h = 0.5 * (w[0] + w[1]), 0.5 * (w[1] - w[0])
+    return abs((t - c + math.pi) % (2 * math.pi) - math.pi) <= h
+
+
+def recovery_block(ap: ActuationProblem, act, angles: AngleSet, u_bounce: float,
                    *, tag: str = "", counter: bool = True) -> dict[str, Any]:
     """The constraints "no trapped mode of ``ap`` exists under ``act``" of the NLP.
 
     ``act``: the physical actuation ``(x_c, y_c, F_x, F_y)`` (m, N) as a CasADi
     expression of the decision variables; ``counter``: whether the counter-force
     is used. Returns ``{"z", "lbz", "ubz", "cons"}``: the block's own variables
-    (penetrations ``s_j`` at ``angles``, orbit A in ``c_rb``) with their
-    bounds, and its constraints as ``(expression, lower, upper)``:
-    normal balance, tangential deficit ``>= existence_margin``, orbit A and its
-    gap, the AMB current budget and, where trapped bounce orbits exist
-    (``u_bounce`` finite), the effective-unbalance bound. The single-model NLP
-    has one block; :mod:`.robust` has one per model and probe, all sharing ``act``.
+    (penetrations ``s_j`` at the fixed angles, orbit A in ``c_rb``, then the
+    angle and penetration of each tracked minimum) with their bounds, and its
+    constraints as ``(expression, lower, upper)``: normal balance, tangential
+    deficit ``>= existence_margin``, orbit A and its gap, the AMB current
+    budget, where trapped bounce orbits exist (``u_bounce`` finite) the
+    effective-unbalance bound and, for each window of ``angles``, the normal
+    balance, ``d tau / d theta = 0`` and ``tau >= existence_margin`` at its
+    angle. The single-model NLP has one block; :mod:`.robust` has one per model
+    and probe, all sharing ``act``.
     """
     p, lim = ap.problem, ap.limits
     f_max = ap.max_counter_force
     u0 = p.unbalance_force
-    M = len(angles)
+    M = len(angles.fixed)
     s = ca.MX.sym(f"s{tag}", M)
     wA = ca.MX.sym(f"wA{tag}", 2)  # orbit A / c_rb
-    out = rub_balance_function(ap).map(M)(ca.DM(angles).T, s.T, ca.repmat(act, 1, M))
+    out = rub_balance_function(ap).map(M)(ca.DM(angles.fixed).T, s.T, ca.repmat(act, 1, M))
     cons = []
 
     def add(expr, lo, hi):
@@ -299,9 +376,18 @@ def recovery_block(ap: ActuationProblem, act, angles: np.ndarray, u_bounce: floa
         ue = (_c(ap.unbalance) + _cmul(ap.amb.counter_force_gain, act[2:4])
               - _cmul(za * ap.drive.ring_gain, act[0:2])) / u0
         add(ca.sumsqr(ue), -math.inf, ((1.0 - lim.bounce_margin) * u_bounce / u0)**2)
+    W = len(angles.windows)
+    tw, sw = ca.MX.sym(f"tw{tag}", W), ca.MX.sym(f"sw{tag}", W)
+    if W:
+        n_w, tau_w, dtau_w = rub_minimum_function(ap).map(W)(tw.T, sw.T, ca.repmat(act, 1, W))
+        add(n_w.T, 0.0, 0.0)                          # normal balance at each tracked minimum
+        add(dtau_w.T, 0.0, 0.0)                       # ... which is a stationary point of tau
+        add(tau_w.T, lim.existence_margin, math.inf)  # ... where the margin holds
     # s >= 0: penetration (Hertz) or normal force (rigid); orbit A within 10 c_rb
-    return {"z": ca.vertcat(s, wA), "lbz": [0.0] * M + [-10.0] * 2,
-            "ubz": [math.inf] * M + [10.0] * 2, "cons": cons}
+    return {"z": ca.vertcat(s, wA, tw, sw),
+            "lbz": [0.0] * M + [-10.0] * 2 + [w[0] for w in angles.windows] + [0.0] * W,
+            "ubz": [math.inf] * M + [10.0] * 2 + [w[1] for w in angles.windows]
+            + [math.inf] * W, "cons": cons}
 
 
 def stack_constraints(cons) -> tuple[Any, np.ndarray, np.ndarray]:
@@ -314,13 +400,15 @@ def stack_constraints(cons) -> tuple[Any, np.ndarray, np.ndarray]:
     return ca.vertcat(*[c[0] for c in cons]), np.array(lbg), np.array(ubg)
 
 
-def block_start(ap: ActuationProblem, act0: Actuation, angles) -> np.ndarray:
+def block_start(ap: ActuationProblem, act0: Actuation, angles: AngleSet) -> np.ndarray:
     """Start values of a :func:`recovery_block`'s variables for the actuation ``act0``."""
     wA0 = contact_free_orbit(ap, act0) / ap.problem.c_rb
-    return np.concatenate([np.full(len(angles), _s_start(ap)), [wA0.real, wA0.imag]])
+    return np.concatenate([np.full(len(angles.fixed), _s_start(ap)), [wA0.real, wA0.imag],
+                           [0.5 * (w[0] + w[1]) for w in angles.windows],
+                           np.full(len(angles.windows), _s_start(ap))])
 
 
-def _nlp(ap: ActuationProblem, actuators: Actuators, angles: np.ndarray, u_bounce: float,
+def _nlp(ap: ActuationProblem, actuators: Actuators, angles: AngleSet, u_bounce: float,
          weights: tuple[float, float]):
     eps_max, f_max = ap.max_whirl_amplitude, ap.max_counter_force
     x = ca.MX.sym("x", 4)  # scaled (x_c, y_c) / eps_max, (F_x, F_y) / F_max
@@ -394,7 +482,7 @@ class StartTask:
     token: str
     problem: ActuationProblem
     actuators: str
-    angles: tuple[float, ...]
+    angles: AngleSet
     u_bounce: float
     weights: tuple[float, float]
     ipopt: tuple[tuple[str, Any], ...]
@@ -434,8 +522,8 @@ def ipopt_options(options: ActuationOptions) -> dict[str, Any]:
 
 
 def _build_solver(task: StartTask):
-    nlp, lbx, ubx, lbg, ubg = _nlp(task.problem, task.actuators, np.asarray(task.angles),
-                                   task.u_bounce, task.weights)
+    nlp, lbx, ubx, lbg, ubg = _nlp(task.problem, task.actuators, task.angles, task.u_bounce,
+                                   task.weights)
     return ca.nlpsol("actuation", "ipopt", nlp, dict(task.ipopt)), lbx, ubx, lbg, ubg
 
 
@@ -445,11 +533,10 @@ def _scaled_actuation(ap: ActuationProblem, x: np.ndarray) -> Actuation:
 
 
 def _initial_point(task: StartTask) -> np.ndarray:
-    """The NLP start of ``task``: its actuation, the penetration guess, orbit A there."""
+    """The NLP start of ``task``: its actuation, then :func:`block_start` there."""
     ap = task.problem
-    wA0 = contact_free_orbit(ap, _scaled_actuation(ap, task.x0)) / ap.problem.c_rb
-    return np.concatenate([task.x0, np.full(len(task.angles), _s_start(ap)),
-                           [wA0.real, wA0.imag]])
+    return np.concatenate([task.x0, block_start(ap, _scaled_actuation(ap, task.x0),
+                                                task.angles)])
 
 
 def solve_start(task: StartTask) -> tuple[np.ndarray, float, str, bool, int, float]:
@@ -506,7 +593,7 @@ def optimize_actuation(ap: ActuationProblem, *, actuators: Actuators = "tdb",
     eps_max, f_max = ap.max_whirl_amplitude, ap.max_counter_force
     u_bounce = (bounce_threshold(p, grid_map=starts_map or map) if ap.problem.mu > 0
                 else math.inf)
-    angles = np.linspace(0.0, 2 * math.pi, int(options.angles), endpoint=False)
+    angles = AngleSet.grid(options.angles)
     starts = _start_points(ap, actuators, options)
     stats: list[StartStatistics] = []
     best = None
@@ -514,7 +601,7 @@ def optimize_actuation(ap: ActuationProblem, *, actuators: Actuators = "tdb",
     token = uuid.uuid4().hex   # names this problem in the solver cache of each process
     for _pass in range(int(options.refinements) + 1):
         seeds = starts if best is None else [best[0][:4]]  # exchange passes: warm start
-        tasks = [StartTask(token, ap, actuators, tuple(angles), u_bounce, tuple(options.weights),
+        tasks = [StartTask(token, ap, actuators, angles, u_bounce, tuple(options.weights),
                            tuple(ipopt.items()), x0) for x0 in seeds]
         # the first pass's starts are independent: the one place a map can spread them
         mapper = starts_map if (starts_map is not None and len(tasks) > 1) else map
@@ -538,12 +625,28 @@ def optimize_actuation(ap: ActuationProblem, *, actuators: Actuators = "tdb",
         z_best, f_best = min(results, key=lambda r: r[1])
         best = (z_best, f_best)
         act = _scaled_actuation(ap, z_best).clipped(eps_max, f_max)  # IPOPT's bound relaxation
-        # exchange: local minima of tau on the fine grid, refined in theta, that violate the
-        # margin are added to the constraint angles
-        bad = _violating_minima(ap, act, int(options.check_angles), options.exchange_tol)
-        if not bad:
+        nxt = next_angles(ap, act, angles, best[0][4:], options)
+        if nxt is None:
             break
-        angles = np.sort(np.concatenate([angles, bad]))
+        angles = nxt
     assessment = assess_actuation(ap, act, angles=int(options.check_angles))
-    return ActuationResult(ap, actuators, act, best[1], assessment, tuple(stats), tuple(angles),
+    return ActuationResult(ap, actuators, act, best[1], assessment, tuple(stats),
+                           tuple(sorted(angles.fixed + tuple(angles.tracked(best[0][4:])))),
                            time.perf_counter() - t_all, u_bounce)
+
+
+def next_angles(ap: ActuationProblem, act: Actuation, angles: AngleSet, z_block: np.ndarray,
+                options: ActuationOptions) -> AngleSet | None:
+    """The exchange step: the angle set of the next pass, or ``None`` when ``act`` is done.
+
+    A tracked minimum that reached its window's edge gets its window re-centred
+    (:meth:`AngleSet.followed`); else the local minima of ``tau`` on the fine
+    grid, refined in ``theta``, that violate the margin are tracked from the
+    next pass on (:meth:`AngleSet.with_minima`, windows of half the spacing of
+    the fixed angles either side).
+    """
+    moved = angles.followed(angles.tracked(z_block))
+    if moved is not None:
+        return moved
+    bad = _violating_minima(ap, act, int(options.check_angles), options.exchange_tol)
+    return angles.with_minima(bad, math.pi / int(options.angles)) if bad else None

@@ -14,7 +14,7 @@ turned by half the window either way recover: the margins the co-simulated
 verification measures (:mod:`.robust_verify`) are imposed in the model. The
 objective is the single-model effort; IPOPT from the same starts, the same
 exchange method (the violating minima of every block's tangential deficit are
-added to that block's angles).
+tracked by that block from the next pass on, :class:`~.actuation.AngleSet`).
 
 If no start converges the set is diagnosed: each model is solved alone (with
 its probes); a model that cannot be covered alone is named, else the first
@@ -41,10 +41,10 @@ import numpy as np
 
 from ..models.component import ComponentError
 
-from .actuation import (Actuation, ActuationOptions, ActuationProblem, Actuators,
-                        StartStatistics, StartsMap, _start_points, _violating_minima,
+from .actuation import (Actuation, ActuationOptions, AngleSet, ActuationProblem, Actuators,
+                        StartStatistics, StartsMap, _start_points,
                         assess_actuation, block_start, bounce_threshold, ipopt_options,
-                        recovery_block, solve_cached, stack_constraints)
+                        next_angles, recovery_block, solve_cached, stack_constraints)
 
 __all__ = ["RobustInfeasible", "probes", "probe_actuation", "ModelCheck", "RobustResult",
            "RobustTask", "solve_robust_start", "optimize_robust"]
@@ -142,7 +142,7 @@ class RobustTask:
     problems: tuple[ActuationProblem, ...]
     actuators: str
     probes: tuple[tuple[float, float], ...]
-    angles: tuple[tuple[tuple[float, ...], ...], ...]   # [model][probe]
+    angles: tuple[tuple[AngleSet, ...], ...]   # [model][probe]
     u_bounce: tuple[float, ...]
     weights: tuple[float, float]
     ipopt: tuple[tuple[str, Any], ...]
@@ -165,7 +165,7 @@ def _robust_nlp(task: RobustTask):
     z, lbz, ubz = [x], [], []
     for v, ap in enumerate(task.problems):
         for k, (s, d) in enumerate(task.probes):
-            b = recovery_block(ap, probe_actuation(act, s, d), np.asarray(task.angles[v][k]),
+            b = recovery_block(ap, probe_actuation(act, s, d), task.angles[v][k],
                                task.u_bounce[v], tag=f"_{v}_{k}", counter=use_f)
             cons += b["cons"]
             z.append(b["z"])
@@ -218,15 +218,14 @@ def _solve(names, problems, actuators, prb, options, starts_map, stats):
         if ap.problem not in cache:
             cache[ap.problem] = bounce_threshold(ap.problem) if ap.problem.mu > 0 else math.inf
     u_b = tuple(cache[ap.problem] for ap in problems)
-    base = tuple(float(a) for a in np.linspace(0.0, 2 * math.pi, int(options.angles),
-                                               endpoint=False))
+    base = AngleSet.grid(options.angles)
     angles = [[base for _ in prb] for _ in problems]
     ipopt = ipopt_options(options)
     token = uuid.uuid4().hex
     best = act = None
     for _pass in range(int(options.refinements) + 1):
         seeds = _start_points(problems[0], actuators, options) if best is None else [best[0][:4]]
-        ang = tuple(tuple(a) for a in angles)
+        ang = tuple(tuple(a) for a in angles)   # [model][probe] AngleSets, hashable
         tasks = [RobustTask(token, tuple(problems), actuators, prb, ang, u_b,
                             tuple(options.weights), tuple(ipopt.items()),
                             _z0(problems, prb, angles, x0, eps_max, f_max)) for x0 in seeds]
@@ -250,16 +249,21 @@ def _solve(names, problems, actuators, prb, options, starts_map, stats):
                                                     best[0][2:4] * f_max])).clipped(eps_max,
                                                                                     f_max)
         added = False
+        at = 4                                        # the blocks' variables follow x
         for v, ap in enumerate(problems):
             for k, (s, d) in enumerate(prb):
+                a = angles[v][k]
+                size = len(a.fixed) + 2 + 2 * len(a.windows)
                 pa = Actuation.from_vector(probe_actuation(act.vector(), s, d))
-                bad = _violating_minima(ap, pa, int(options.check_angles), options.exchange_tol)
-                if bad:
-                    angles[v][k] = tuple(sorted(angles[v][k] + tuple(bad)))
+                nxt = next_angles(ap, pa, a, best[0][at:at + size], options)
+                at += size
+                if nxt is not None:
+                    angles[v][k] = nxt
                     added = True
         if not added:
             break
-    n_cons = sum(2 * len(angles[v][k]) + 4 + math.isfinite(u_b[v])
+    n_cons = sum(2 * len(angles[v][k].fixed) + 3 * len(angles[v][k].windows) + 4
+                 + math.isfinite(u_b[v])
                  for v in range(len(problems)) for k in range(len(prb)))
     return act, best[1], angles, n_cons + (actuators != "amb")
 
