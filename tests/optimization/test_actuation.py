@@ -8,10 +8,11 @@ import pytest
 
 from rotorcosim.models.component import ComponentError
 from rotorcosim.optimization.actuation import (Actuation, ActuationLimits, ActuationOptions,
-                                               actuation_problem, assess_actuation,
+                                               AngleSet, actuation_problem, assess_actuation,
                                                bounce_threshold, contact_free_orbit,
                                                effective_unbalance, optimize_actuation,
-                                               rub_balance_function, synchronous_amb)
+                                               rub_balance_function, synchronous_amb,
+                                               tangential_deficit)
 from rotorcosim.optimization.problem import table1_problem
 from rotorcosim.optimization.rub_modes import eq52_closed_form, solve_rub_modes
 
@@ -113,6 +114,30 @@ def test_eq52_optimum_is_the_closest_point_of_the_no_rub_disk(paper, actuators):
     assert len(ok) >= len(r.starts) - 1 and all(s.iterations > 0 and s.wall_time_s > 0
                                                 for s in r.starts)
     assert all(s.return_status for s in r.starts)
+
+
+@pytest.mark.parametrize("actuators", ["tdb", "amb"])
+def test_exchange_tracks_the_minimum_of_tau_in_one_pass(paper, actuators):
+    """The violating minimum found after the first pass becomes a variable of the NLP: one
+    exchange solve puts the constraint on the minimum, which then meets the margin on a
+    0.01 deg grid (fixed angles leave it between grid angles, a pass later still short)."""
+    opt = ActuationOptions()
+    r = optimize_actuation(paper, actuators=actuators, options=opt)
+    assert len(r.starts) == opt.phase_starts + 1
+    _th, tau, _fn = tangential_deficit(paper, r.actuation, angles=36000)
+    assert np.nanmin(tau) >= paper.limits.existence_margin * (1 - 1e-9)
+    assert len(r.angles_rad) == opt.angles + 1
+
+
+def test_angle_set_windows_follow_their_minima():
+    a = AngleSet.grid(4).with_minima([1.0], 0.1)
+    assert a.fixed == AngleSet.grid(4).fixed and a.windows == ((0.9, 1.1),)
+    assert a.with_minima([1.05], 0.1).fixed == tuple(sorted(a.fixed + (1.05,)))  # inside one
+    assert a.followed([1.0]) is None                                # inside: stays
+    moved = a.followed([1.1])                                       # on the edge: re-centred
+    assert moved.windows == (pytest.approx((1.0, 1.2)),) and moved.fixed == a.fixed
+    z = np.concatenate([np.zeros(4), [0.5, 0.5], [1.02], [0.3]])    # s_j, w_A, theta*, s*
+    assert a.tracked(z).tolist() == [1.02]
 
 
 def test_combined_optimum_splits_by_the_weights(paper):
