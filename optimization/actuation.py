@@ -54,14 +54,17 @@ unbalance force) on ``n_angles`` contact angles with ``delta_j`` as variables
 and ``N(theta_j, delta_j) = 0`` as equalities (semi-infinite constraint by
 discretization), then checks ``tau`` on a fine grid (exchange method). Each
 violating local minimum found there is tracked from the next pass on: its angle
-``theta*`` and penetration become variables, held at the minimum by
-``N = 0`` and the stationarity of ``tau`` along it, ``tau_theta N_delta -
-tau_delta N_theta = 0``, with ``tau(theta*) >= margin`` (local reduction of the
-semi-infinite constraint, :class:`AngleSet`). The constraint then sits at the
-minimum wherever the actuation moves it, instead of at a fixed angle that the
-next pass finds a fraction of a degree off (fig9, TDB whirl: one exchange pass
-where fixed angles took all four and still left the minimum 8e-6 of the margin
-short on a 0.01 deg grid).
+``theta*`` becomes a variable, held at the minimum of ``tau`` along the normal
+balance by a central difference, ``tau(theta* + h) = tau(theta* - h)`` with
+``N = 0`` at both (their penetrations variables too), and ``tau(theta* - h) >=
+margin`` (local reduction of the semi-infinite constraint, :class:`AngleSet`;
+the difference, not the exact stationarity ``tau_theta N_delta - tau_delta
+N_theta = 0``, keeps the NLP to the balance's second derivatives: its IPOPT
+build 0.1 s instead of 0.6 s). The constraint then sits at the minimum wherever
+the actuation moves it, instead of at a fixed angle that the next pass finds a
+fraction of a degree off (fig9, TDB whirl: one exchange pass where fixed angles
+took all four and still left the minimum 8e-6 of the margin short on a 0.01 deg
+grid).
 
 Further constraints: orbit A (eq 49-50) under the actuation stays contact-free,
 ``|w_A - T H_c eps e^{i phi_w}| <= c_rb - orbit_gap_margin`` (``w_A`` a variable
@@ -101,7 +104,7 @@ import time
 import uuid
 from collections import OrderedDict
 from dataclasses import dataclass
-from typing import Any, Callable, Iterable, Literal
+from typing import Any, Callable, ClassVar, Iterable, Literal
 
 import casadi as ca
 import numpy as np
@@ -113,8 +116,7 @@ from .actuation_balance import (ActuationAssessment, ActuationProblem, RubEquili
                                 _orbit_function, actuation_problem,
                                 _penetration_solver, _s_start, _scan, assess_actuation,
                                 bounce_threshold, contact_free_orbit, effective_unbalance,
-                                passive_rub_force, rub_balance_function, rub_minimum_function,
-                                tangential_deficit)
+                                passive_rub_force, rub_balance_function, tangential_deficit)
 from .actuation_command import Actuation
 # _cx is imported from here by .schedule
 from .actuation_plant import (ActuationLimits, AMBModel, SynchronousAMB, TDBDrive, _c,  # noqa: F401
@@ -274,11 +276,17 @@ class AngleSet:
 
     ``fixed``: contact angles (rad), each with its own penetration variable.
     ``windows``: ``(lo, hi)`` intervals (rad), each holding one local minimum
-    of ``tau`` found by the exchange check. A window's angle is a variable of
-    the NLP, held at the minimum by the stationarity of ``tau`` along the
-    normal balance, so the constraint follows the minimum as the actuation
-    moves instead of being chased by further passes of fixed angles.
+    of ``tau`` found by the exchange check. A window's angle ``theta*`` is a
+    variable of the NLP, held at the minimum by ``d tau / d theta = 0`` along
+    the normal balance (a central difference over ``theta* -+ STEP``, each
+    side with its own penetration variable), so the constraint follows the
+    minimum as the actuation moves instead of being chased by further passes of
+    fixed angles. ``tau`` at ``theta* - STEP`` exceeds the minimum by
+    ``tau'' STEP^2 / 2``, below 1e-10 of the unbalance force on fig9.
     """
+
+    #: half the central difference (rad)
+    STEP: ClassVar[float] = 1e-5
 
     fixed: tuple[float, ...]
     windows: tuple[tuple[float, float], ...] = ()
@@ -323,6 +331,14 @@ class AngleSet:
         M, W = len(self.fixed), len(self.windows)
         return np.asarray(z_block[M + 2:M + 2 + W], dtype=float)
 
+    def variables(self) -> int:
+        """How many variables a :func:`recovery_block` on this set has."""
+        return len(self.fixed) + 2 + 3 * len(self.windows)
+
+    def constraints(self) -> int:
+        """How many of its constraints are on ``tau``: two per fixed angle, four per window."""
+        return 2 * len(self.fixed) + 4 * len(self.windows)
+
     def __len__(self) -> int:
         return len(self.fixed) + len(self.windows)
 
@@ -345,8 +361,8 @@ def recovery_block(ap: ActuationProblem, act, angles: AngleSet, u_bounce: float,
     deficit ``>= existence_margin``, orbit A and its gap, the AMB current
     budget, where trapped bounce orbits exist (``u_bounce`` finite) the
     effective-unbalance bound and, for each window of ``angles``, the normal
-    balance, ``d tau / d theta = 0`` and ``tau >= existence_margin`` at its
-    angle. The single-model NLP has one block; :mod:`.robust` has one per model
+    balance either side of its angle, ``d tau / d theta = 0`` there and
+    ``tau >= existence_margin``. The single-model NLP has one block; :mod:`.robust` has one per model
     and probe, all sharing ``act``.
     """
     p, lim = ap.problem, ap.limits
@@ -377,17 +393,21 @@ def recovery_block(ap: ActuationProblem, act, angles: AngleSet, u_bounce: float,
               - _cmul(za * ap.drive.ring_gain, act[0:2])) / u0
         add(ca.sumsqr(ue), -math.inf, ((1.0 - lim.bounce_margin) * u_bounce / u0)**2)
     W = len(angles.windows)
-    tw, sw = ca.MX.sym(f"tw{tag}", W), ca.MX.sym(f"sw{tag}", W)
+    tw = ca.MX.sym(f"tw{tag}", W)                     # the tracked minima's angles
+    s_pm = ca.MX.sym(f"spm{tag}", 2 * W)              # penetrations at tw - h, tw + h
     if W:
-        n_w, tau_w, dtau_w = rub_minimum_function(ap).map(W)(tw.T, sw.T, ca.repmat(act, 1, W))
-        add(n_w.T, 0.0, 0.0)                          # normal balance at each tracked minimum
-        add(dtau_w.T, 0.0, 0.0)                       # ... which is a stationary point of tau
-        add(tau_w.T, lim.existence_margin, math.inf)  # ... where the margin holds
+        h = AngleSet.STEP
+        pm = rub_balance_function(ap).map(2 * W)(ca.horzcat((tw - h).T, (tw + h).T), s_pm.T,
+                                                 ca.repmat(act, 1, 2 * W))
+        tau_m, tau_p = pm[1][:W], pm[1][W:]
+        add(pm[0].T, 0.0, 0.0)                        # normal balance either side
+        add(((tau_p - tau_m) / (2 * h)).T, 0.0, 0.0)  # d tau / d theta = 0 at tw
+        add(tau_m.T, lim.existence_margin, math.inf)  # the margin at the minimum
     # s >= 0: penetration (Hertz) or normal force (rigid); orbit A within 10 c_rb
-    return {"z": ca.vertcat(s, wA, tw, sw),
-            "lbz": [0.0] * M + [-10.0] * 2 + [w[0] for w in angles.windows] + [0.0] * W,
+    return {"z": ca.vertcat(s, wA, tw, s_pm),
+            "lbz": [0.0] * M + [-10.0] * 2 + [w[0] for w in angles.windows] + [0.0] * 2 * W,
             "ubz": [math.inf] * M + [10.0] * 2 + [w[1] for w in angles.windows]
-            + [math.inf] * W, "cons": cons}
+            + [math.inf] * 2 * W, "cons": cons}
 
 
 def stack_constraints(cons) -> tuple[Any, np.ndarray, np.ndarray]:
@@ -405,7 +425,7 @@ def block_start(ap: ActuationProblem, act0: Actuation, angles: AngleSet) -> np.n
     wA0 = contact_free_orbit(ap, act0) / ap.problem.c_rb
     return np.concatenate([np.full(len(angles.fixed), _s_start(ap)), [wA0.real, wA0.imag],
                            [0.5 * (w[0] + w[1]) for w in angles.windows],
-                           np.full(len(angles.windows), _s_start(ap))])
+                           np.full(2 * len(angles.windows), _s_start(ap))])
 
 
 def _nlp(ap: ActuationProblem, actuators: Actuators, angles: AngleSet, u_bounce: float,

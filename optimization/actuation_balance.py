@@ -225,22 +225,6 @@ def rub_balance_function(ap: ActuationProblem) -> ca.Function:
                        ["theta", "s", "act"], ["N", "tau", "f_n", "w_r", "w_b"])
 
 
-def rub_minimum_function(ap: ActuationProblem) -> ca.Function:
-    """``(theta, s, act[4]) -> (N, tau, D)``: the rub balance and where ``tau`` is stationary.
-
-    Along the normal balance ``N(theta, s) = 0`` the penetration is a function
-    of the angle, ``ds/dtheta = -N_theta / N_s``, so ``tau`` is stationary in
-    ``theta`` where ``D = tau_theta N_s - tau_s N_theta`` vanishes (the total
-    derivative times ``N_s``, which keeps ``D`` finite where ``N_s`` is small).
-    """
-    bal = rub_balance_function(ap)
-    th, s, act = ca.SX.sym("theta"), ca.SX.sym("s"), ca.SX.sym("act", 4)
-    n, tau = bal(th, s, act)[:2]
-    d = ca.jacobian(tau, th) * ca.jacobian(n, s) - ca.jacobian(tau, s) * ca.jacobian(n, th)
-    return ca.Function("rub_minimum", [th, s, act], [n, tau, d], ["theta", "s", "act"],
-                       ["N", "tau", "D"])
-
-
 def _orbit_function(ap: ActuationProblem) -> ca.Function:
     """``(w[2], act[4]) -> residual[2]`` of the contact-free orbit, / unbalance force."""
     p = ap.problem

@@ -253,7 +253,7 @@ def _solve(names, problems, actuators, prb, options, starts_map, stats):
         for v, ap in enumerate(problems):
             for k, (s, d) in enumerate(prb):
                 a = angles[v][k]
-                size = len(a.fixed) + 2 + 2 * len(a.windows)
+                size = a.variables()
                 pa = Actuation.from_vector(probe_actuation(act.vector(), s, d))
                 nxt = next_angles(ap, pa, a, best[0][at:at + size], options)
                 at += size
@@ -262,8 +262,7 @@ def _solve(names, problems, actuators, prb, options, starts_map, stats):
                     added = True
         if not added:
             break
-    n_cons = sum(2 * len(angles[v][k].fixed) + 3 * len(angles[v][k].windows) + 4
-                 + math.isfinite(u_b[v])
+    n_cons = sum(angles[v][k].constraints() + 4 + math.isfinite(u_b[v])
                  for v in range(len(problems)) for k in range(len(prb)))
     return act, best[1], angles, n_cons + (actuators != "amb")
 

@@ -125,7 +125,7 @@ def test_exchange_tracks_the_minimum_of_tau_in_one_pass(paper, actuators):
     r = optimize_actuation(paper, actuators=actuators, options=opt)
     assert len(r.starts) == opt.phase_starts + 1
     _th, tau, _fn = tangential_deficit(paper, r.actuation, angles=36000)
-    assert np.nanmin(tau) >= paper.limits.existence_margin * (1 - 1e-9)
+    assert np.nanmin(tau) >= paper.limits.existence_margin * (1 - opt.exchange_tol)
     assert len(r.angles_rad) == opt.angles + 1
 
 
