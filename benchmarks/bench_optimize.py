@@ -28,15 +28,8 @@ pole circuit, active TDB), measured in one run:
    (tests/optimization/third_party; needs ``pythonfmu``): exit status, wall and
    CPU time of the optimizer and of the whole command, ``verification.recovered``.
    ``--only-commands`` runs this part alone.
-5. ``--multistart``: ``optimize_actuation`` (both actuators) serial and with the
-   starts on 2 local Dask worker processes
-   (:class:`rotorcosim.optimization.distributed.ClusterMap`), for
-   ``phase_starts`` 6 (the default, 18 starts) and 12 (72 starts; ``--phase-starts``
-   chooses): wall times,
-   speed-up, whether the optimum is identical, and what bounds the speed-up:
-   the worker start-up, the round trip of an empty task, the median solve, and
-   the serial remainder (the exchange passes, warm-started one after another,
-   and the final assessment). ``--only-multistart`` runs this part alone.
+
+The multi-start serial against Dask workers is timed by ``bench_multistart.py``.
 
 Files in ``--out``: ``sweep_tdb.csv`` (and ``sweep_amb.csv``; one row per grid
 point: amplitude, phase, predicted, co-simulated), ``sweep_tdb_linear.csv``,
@@ -115,17 +108,9 @@ def main() -> int:
     ap_.add_argument("--commands", action="store_true",
                      help="also run both optimize commands on the three scenarios (part 4)")
     ap_.add_argument("--only-commands", action="store_true", help="run part 4 alone")
-    ap_.add_argument("--multistart", action="store_true",
-                     help="also time the multi-start on 2 Dask workers against serial (part 5)")
-    ap_.add_argument("--only-multistart", action="store_true", help="run part 5 alone")
-    ap_.add_argument("--phase-starts", default="6,12", metavar="K,K",
-                     help="part 5: ActuationOptions.phase_starts to time (default 6,12)")
     args = ap_.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    if args.only_multistart:
-        _write(out, {"multistart": _multistart(phase_starts=_ints(args.phase_starts))})
-        return 0
     if args.only_commands:
         report = {"commands": _commands(out)}
         _write(out, report)
@@ -214,8 +199,6 @@ def main() -> int:
                               "verification": v.as_dict()}
     if args.commands:
         report["commands"] = _commands(out)
-    if args.multistart:
-        report["multistart"] = _multistart(phase_starts=_ints(args.phase_starts))
     _write(out, report)
     return 0
 
@@ -269,82 +252,6 @@ def _commands(out: Path) -> list[dict]:
                   f"cpu {cpu:6.1f} s  optimizer {opt_s if opt_s is None else round(opt_s, 1)} s"
                   f"  recovered={row['recovered']}  (load {row['load_average']:.1f})")
     return rows
-
-
-def _ints(text: str) -> tuple[int, ...]:
-    try:
-        return tuple(int(v) for v in text.split(","))
-    except ValueError:
-        raise SystemExit(f"--phase-starts: expected integers separated by commas, found "
-                         f"{text!r}") from None
-
-
-def _cold_caches() -> None:
-    """Forget the bounce orbits found so far (in this process), so no run reuses another's."""
-    from rotorcosim.optimization.actuation_balance import _bounce_names
-
-    _bounce_names.cache_clear()
-
-
-def _noop(x):
-    return x
-
-
-def _multistart(workers: int = 2, phase_starts=(6, 12)) -> dict:
-    """Part 5: the multi-start serial and on ``workers`` local Dask processes."""
-    from rotorcosim.cosim.sweep.ship import open_client
-    from rotorcosim.optimization.actuation import ActuationOptions, optimize_actuation
-    from rotorcosim.optimization.distributed import ClusterMap
-    from rotorcosim.optimization.verify import problem_from_scenario
-
-    print(f"\n5. multi-start (both actuators) serial and on {workers} Dask workers "
-          f"(load average {os.getloadavg()[0]:.2f})")
-    ap = problem_from_scenario("fig9")
-    t0 = time.perf_counter()
-    with open_client(workers=workers) as (client, _local):
-        client.wait_for_workers(workers)
-        startup = time.perf_counter() - t0
-        cmap = ClusterMap(client)
-        cmap(_noop, range(4))                           # warm the connections
-        t0 = time.perf_counter()
-        cmap(_noop, range(200))
-        overhead = (time.perf_counter() - t0) / 200
-        print(f"  worker start-up {startup:.2f} s; empty task {overhead * 1e3:.2f} ms "
-              f"(200 in one map)")
-        rows = []
-        for k in phase_starts:
-            opt = ActuationOptions(phase_starts=k)
-            _cold_caches()
-            serial = optimize_actuation(ap, actuators="both", options=opt)
-            _cold_caches()
-            client.run(_cold_caches)
-            spread = optimize_actuation(ap, actuators="both", options=opt, starts_map=cmap)
-            first = k * len(range(0, k, 2))              # starts of the first pass
-            solves = [s.wall_time_s for s in serial.starts]
-            same = (serial.actuation == spread.actuation and serial.effort == spread.effort
-                    and serial.angles_rad == spread.angles_rad)
-            row = {"phase_starts": k, "starts_first_pass": first,
-                   "exchange_solves": len(serial.starts) - first,
-                   "serial_s": serial.wall_time_s, "workers_s": spread.wall_time_s,
-                   "speedup": serial.wall_time_s / spread.wall_time_s,
-                   "solve_median_s": statistics.median(solves),
-                   "first_pass_solves_serial_s": sum(solves[:first]),
-                   "serial_remainder_s": serial.wall_time_s - sum(solves[:first]),
-                   # Amdahl: the first pass split evenly, everything else as serial
-                   "speedup_bound": serial.wall_time_s / (serial.wall_time_s - sum(solves[:first])
-                                                          + sum(solves[:first]) / workers),
-                   "identical_optimum": same, "effort": serial.effort,
-                   "load_average": os.getloadavg()[0]}
-            rows.append(row)
-            print(f"  phase_starts {k:2d}: {first:3d} starts + {row['exchange_solves']} exchange "
-                  f"solves; serial {row['serial_s']:6.2f} s, {workers} workers "
-                  f"{row['workers_s']:6.2f} s -> x{row['speedup']:.2f} (bound x{row['speedup_bound']:.2f});"
-                  f" median solve "
-                  f"{row['solve_median_s']:.3f} s; serial remainder "
-                  f"{row['serial_remainder_s']:.2f} s; identical optimum {same} "
-                  f"(load {row['load_average']:.2f})")
-    return {"workers": workers, "worker_startup_s": startup, "empty_task_s": overhead,
-            "cases": rows}
 
 
 if __name__ == "__main__":
