@@ -388,8 +388,24 @@ def _s_start(ap: ActuationProblem) -> float:
     return ap.contact.static_penetration(f0) / p.c_rb
 
 
+# the latest scan: (problem, (actuation, angles), result). The optimizer's last exchange
+# check and the assessment of its optimum scan the same actuation one after the other.
+_LAST_SCAN: list = []
+
+
 def _scan(ap: ActuationProblem, act: np.ndarray, angles: int):
-    """``theta, s, tau, f_n`` on a grid of contact angles (continuation in theta)."""
+    """``bal, theta, s, tau, f_n`` on a grid of contact angles (continuation in theta)."""
+    key = (tuple(float(a) for a in act), int(angles))
+    if _LAST_SCAN and _LAST_SCAN[0][0] is ap and _LAST_SCAN[0][1] == key:
+        bal, *arrays = _LAST_SCAN[0][2]
+        return (bal, *(a.copy() for a in arrays))
+    out = _scan_grid(ap, act, angles)
+    _LAST_SCAN[:] = [(ap, key, out)]
+    bal, *arrays = out
+    return (bal, *(a.copy() for a in arrays))
+
+
+def _scan_grid(ap: ActuationProblem, act: np.ndarray, angles: int):
     bal, solve = _penetration_solver(ap)
     th = np.linspace(0.0, 2.0 * math.pi, angles, endpoint=False)
     s_val = np.full(angles, np.nan)
