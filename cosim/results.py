@@ -105,6 +105,46 @@ class Results:
     def unit(self, name: str) -> str:
         return self.units[self._col[name]]
 
+    def column(self, name: str, rows: slice = slice(None)) -> np.ndarray:
+        """Rows ``rows`` of column ``name`` (``"time"``: the times).
+
+        For results kept on disk (:mod:`.stored`) only those rows are read.
+        """
+        return self[name][rows]
+
+    def blocks(self, size: int = 8192) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+        """``(time, values)`` of consecutive row blocks of at most ``size`` rows."""
+        for lo in range(0, len(self), size):
+            yield self.time[lo:lo + size], self.values[lo:lo + size]
+
+    def rows(self, span: tuple[float, float]) -> slice:
+        """The rows of the samples in ``span`` (``span[0] <= t <= span[1]``, to rounding).
+
+        The samples :func:`~rotorcosim.cosim.contact_metrics.window` selects, as
+        a slice (times increase); read in blocks, so results on disk are not
+        loaded whole.
+
+        Example
+        -------
+        >>> r = Results(time=np.arange(5) * 0.1, names=("a",), values=np.arange(5.0))
+        >>> r.rows((0.1, 0.3))
+        slice(1, 4, None)
+        """
+        from .contact_metrics import window
+
+        first = last = None
+        n = len(self)
+        for lo in range(0, n, ROW_BLOCK):
+            hit = np.flatnonzero(window(self.column("time", slice(lo, lo + ROW_BLOCK)), span))
+            if hit.size:
+                first = lo + int(hit[0]) if first is None else first
+                last = lo + int(hit[-1])
+        return slice(0, 0) if first is None else slice(first, last + 1)
+
+
+#: rows read at a time from results kept on disk (and written at a time to results.h5)
+ROW_BLOCK = 32768
+
 
 # ---------------------------------------------------------------------------
 # atomic files
@@ -212,11 +252,16 @@ def _write_csv_blocks(fh, time, values) -> None:
 
 
 def write_csv(results: Results, path: str | os.PathLike) -> None:
-    """``time`` then one column per signal, full double precision (``repr``), in row blocks."""
+    """``time`` then one column per signal, full double precision (``repr``), in row blocks.
+
+    The rows are taken block by block (:meth:`Results.blocks`): results kept
+    on disk are never loaded whole.
+    """
     with atomic_write(path) as fh:
         w = csv.writer(fh, lineterminator="\n")
         w.writerow(("time",) + results.names)
-        _write_csv_blocks(fh, results.time, results.values)
+        for time, values in results.blocks(CSV_BLOCK):
+            fh.write(_csv_rows(time, values))
 
 
 class CsvWrite:
@@ -290,17 +335,31 @@ def write_hdf5(results: Results, path: str | os.PathLike) -> None:
     import h5py
 
     path = Path(path)
+    n = len(results)
     with _atomic_path(path) as tmp:
         with h5py.File(tmp, "w") as f:
-            f.create_dataset("time", data=results.time)
+            _column_dataset(f, "time", results, "time", n)
             g = f.create_group("signals")
             for j, name in enumerate(results.names):
-                d = g.create_dataset(name, data=results.values[:, j])
+                d = _column_dataset(g, name, results, name, n)
                 d.attrs["unit"] = results.units[j]
             f.attrs["columns"] = json.dumps(list(results.names))
             f.attrs["partial"] = bool(results.partial)
             f.attrs["error"] = results.error or ""
             _metadata_attrs(f, results.metadata)
+
+
+def _column_dataset(group, key: str, results: Results, name: str, n: int):
+    """Dataset ``key`` of ``group`` holding column ``name``, written in row blocks.
+
+    The file is byte for byte the one ``create_dataset(key, data=column)``
+    writes (contiguous float64, allocated at the first write), but only a
+    block of the column is in memory at a time.
+    """
+    d = group.create_dataset(key, shape=(n,), dtype="<f8")
+    for lo in range(0, n, ROW_BLOCK):
+        d[lo:lo + ROW_BLOCK] = results.column(name, slice(lo, lo + ROW_BLOCK))
+    return d
 
 
 def _metadata_attrs(f, metadata: Mapping[str, Any]) -> None:
@@ -519,17 +578,47 @@ class RunningStatistics:
                 for j, name in enumerate(self.names)}
 
 
+def _pairwise_sum(read, lo: int, n: int) -> float:
+    """``np.sum`` of rows ``lo:lo + n`` of a column, bit for bit, reading blocks of it.
+
+    numpy sums a float64 array pairwise: halves (the first a multiple of 8
+    long) summed apart, recursively, down to blocks of 128. Splitting the rows
+    the same way down to :data:`ROW_BLOCK` and summing each piece with numpy
+    gives the same floating-point result with one block in memory.
+    """
+    if n <= ROW_BLOCK:
+        return np.add.reduce(read(lo, lo + n))
+    half = n // 2
+    half -= half % 8
+    return _pairwise_sum(read, lo, half) + _pairwise_sum(read, lo + half, n - half)
+
+
 def signal_statistics(results: Results) -> dict[str, dict[str, float]]:
-    """min/max/mean/rms/final of each recorded signal (NaN-free columns)."""
+    """min/max/mean/rms/final of each recorded signal (NaN-free columns).
+
+    Equal, bit for bit, to numpy's ``min``, ``max``, ``mean``,
+    ``sqrt(mean(col ** 2))`` of each whole column, computed a block of rows at
+    a time (results kept on disk are never loaded whole).
+    """
     out = {}
-    for j, name in enumerate(results.names):
-        col = results.values[:, j]
-        if col.size == 0:
-            continue
+    n = len(results)
+    if n == 0:
+        return out
+    for name in results.names:
+        def read(a, b, name=name):
+            return results.column(name, slice(a, b))
+
         with np.errstate(over="ignore", invalid="ignore"):
-            out[name] = {"min": float(np.min(col)), "max": float(np.max(col)),
-                         "mean": float(np.mean(col)), "rms": float(np.sqrt(np.mean(col ** 2))),
-                         "final": float(col[-1])}
+            lows, highs = [], []
+            for lo in range(0, n, ROW_BLOCK):
+                col = read(lo, lo + ROW_BLOCK)
+                lows.append(np.min(col))
+                highs.append(np.max(col))
+            total = _pairwise_sum(read, 0, n)
+            squares = _pairwise_sum(lambda a, b: read(a, b) ** 2, 0, n)
+            out[name] = {"min": float(np.min(lows)), "max": float(np.max(highs)),
+                         "mean": float(total / n), "rms": float(np.sqrt(squares / n)),
+                         "final": float(read(n - 1, n)[0])}
     return out
 
 
@@ -575,19 +664,24 @@ def read_hdf5(path: str | os.PathLike) -> Results:
         values = np.column_stack([f["signals"][n][()] for n in names]) if names else \
             np.zeros((len(time), 0))
         units = tuple(str(f["signals"][n].attrs.get("unit", "")) for n in names)
-        meta = {}
-        for k, v in f.attrs.items():
-            if k in ("columns", "partial", "error"):
-                continue
-            if isinstance(v, bytes):
-                v = v.decode()
-            if isinstance(v, str) and v[:1] in "[{":
-                with contextlib.suppress(ValueError):
-                    v = json.loads(v)
-            meta[k] = v.item() if hasattr(v, "item") else v
         return Results(time=time, names=names, values=values, units=units,
                        partial=bool(f.attrs["partial"]), error=str(f.attrs["error"]) or None,
-                       metadata=meta)
+                       metadata=_file_metadata(f))
+
+
+def _file_metadata(f) -> dict[str, Any]:
+    """The metadata attributes of an open ``results.h5`` (JSON text decoded)."""
+    meta = {}
+    for k, v in f.attrs.items():
+        if k in ("columns", "partial", "error"):
+            continue
+        if isinstance(v, bytes):
+            v = v.decode()
+        if isinstance(v, str) and v[:1] in "[{":
+            with contextlib.suppress(ValueError):
+                v = json.loads(v)
+        meta[k] = v.item() if hasattr(v, "item") else v
+    return meta
 
 
 def amplitude_spectrum(time: np.ndarray, signal: np.ndarray, *,

@@ -38,6 +38,7 @@ from .results import (
     write_hdf5,
     write_summary,
 )
+from .stored import ColumnSpool, SpooledResults, StoredResults
 from .scenario import Scenario, ScenarioError
 from .slaves import Slave
 from .system import System
@@ -337,12 +338,41 @@ class RunInterrupted(KeyboardInterrupt):
 def _simulate(scn: Scenario, rf: RunFolder, *, reference: bool, quiet: bool | None,
               fmu_resolver, reference_method: str = "cvodes"
               ) -> tuple[Results, StreamingObserver | None]:
+    """The run's rows: in the spool (:func:`_execute_spooled`), streamed, or the reference's."""
     if reference:
         return _reference_results(scn, quiet=quiet, method=reference_method), None
     if scn.outputs.stream:
         files = {"csv": rf.path / "results.csv", "hdf5": rf.path / "results.h5"}
         return _execute_streamed(scn, files, quiet=quiet, fmu_resolver=fmu_resolver)
-    return execute_scenario(scn, quiet=quiet, fmu_resolver=fmu_resolver), None
+    return _execute_spooled(scn, rf.path / _SPOOL, quiet=quiet, fmu_resolver=fmu_resolver), None
+
+
+#: the hidden folder of a run folder that holds the rows while the run's files are written
+_SPOOL = ".rows"
+
+
+def _execute_spooled(scn: Scenario, folder: Path, *, quiet: bool | None,
+                     fmu_resolver) -> SpooledResults:
+    """Run with the rows appended in chunks to a :class:`~.stored.ColumnSpool` in ``folder``.
+
+    Nothing grows with simulated time in memory: the result files, the
+    statistics, the summary hook and the figures read the spool (or
+    ``results.h5``, written from it) a column or a block of rows at a time.
+    """
+    spool = ColumnSpool(folder)
+    rec = StreamingObserver(scn.outputs.variables, interval=scn.outputs.interval,
+                            writers=[spool], chunk=scn.outputs.chunk)
+    try:
+        res = execute_scenario(scn, quiet=quiet, fmu_resolver=fmu_resolver, recorder=rec)
+        if spool.tmp is None:  # the run stopped before recording started
+            spool.open(tuple(res.names), tuple(res.units))
+        spool.finish()
+    except BaseException:
+        spool.remove()
+        raise
+    out = SpooledResults(spool, partial=res.partial, error=res.error, metadata=res.metadata)
+    out.report = res.report  # type: ignore[attr-defined]
+    return out
 
 
 def _write_run(scn: Scenario, rf: RunFolder, results: Results, streamed, hook, *,
@@ -366,13 +396,11 @@ def _write_files(scn: Scenario, rf: RunFolder, results: Results, streamed, hook,
     out = rf.path
     csv_job = None
     plotting = plots and scn.plots is not None
-    if streamed is None:
+    if streamed is None:  # the rows are in the spool (or in memory: the reference)
         csv_job = write_csv_aside(results, files["csv"])  # formatted on another core
         jobs.append(csv_job)
-        if plotting:  # drawn while the HDF5 file and the summary are written
-            _submit_run_figures(worker, results, scn, out)
         write_hdf5(results, files["hdf5"])
-        reached = float(results.time[-1]) if len(results) else None
+        reached = float(results.column("time", slice(-1, None))[0]) if len(results) else None
         signals = signal_statistics(results)
     else:
         reached, signals = streamed.last_time, streamed.stats.result()
@@ -392,15 +420,16 @@ def _write_files(scn: Scenario, rf: RunFolder, results: Results, streamed, hook,
         summary["error"] = _interrupt_text()
     figures: dict[str, Any] = {}
     try:
-        if streamed is not None and (hook is not None or plotting):
-            # post-processing needs the rows: read them back from the streamed file
-            results = _loaded(files["hdf5"], results)
-            if plotting:
-                _submit_run_figures(worker, results, scn, out)
+        # post-processing reads the columns it needs from results.h5, never every row
+        stored = _stored(files["hdf5"], results)
+        if plotting and len(stored) > 1:  # drawn while the summary is computed
+            worker.submit("stored_run_figures", path=files["hdf5"], spec=scn.plots, out_dir=out)
         if hook is not None:
-            figures = _run_hook(scn, hook, results, out, summary, final=rf.target)
+            figures = _run_hook(scn, hook, stored, out, summary, final=rf.target)
         if plotting:
-            _submit_spectrum(worker, results, scn, out, figures.get("spectrum"))
+            if len(stored) > 1 and scn.plots.force is not None:
+                worker.submit("stored_spectrum_figures", path=files["hdf5"], spec=scn.plots,
+                              out_dir=out, spectrum=figures.get("spectrum"))
             drawn, errors = worker.finish()
             files.update(drawn)
             if errors:  # a figure must not lose the results
@@ -414,36 +443,15 @@ def _write_files(scn: Scenario, rf: RunFolder, results: Results, streamed, hook,
     if csv_job is not None:
         jobs.remove(csv_job)
         csv_job.wait()
+    spool = getattr(results, "spool", None)
+    if spool is not None:  # the rows are in results.h5 and results.csv now
+        spool.remove()
     with blocked_signals():
         summary = rf.commit(summary)
+    if streamed is None:  # the caller's view of the rows: results.h5 in the final folder
+        results = _stored(rf.target / files["hdf5"].name, results)
     return {"results": results, "files": files, "summary": summary, "figures": figures,
             "interrupted": interrupted}
-
-
-def _submit_run_figures(worker: FigureWorker, results: Results, scn: Scenario,
-                        out: Path) -> None:
-    """Hand ``plots.run_figures`` of the signals ``[plots]`` names to ``worker``."""
-    if len(results) > 1:
-        columns = {n: results[n] for n in scn.plots.signals if n in results}
-        worker.submit("run_figures", time=results.time, columns=columns, spec=scn.plots,
-                      out_dir=out)
-
-
-def _submit_spectrum(worker: FigureWorker, results: Results, scn: Scenario, out: Path,
-                     spectrum: Mapping[str, Any] | None) -> None:
-    """Hand ``plots.spectrum_figures`` the rows it reads: the summary's window, if it has one."""
-    spec = scn.plots
-    if len(results) <= 1 or spec.force is None:
-        return
-    rows = slice(None)
-    if spectrum and spectrum.get("window_s") is not None:
-        from .contact_metrics import window
-
-        rows = window(results.time, tuple(float(x) for x in spectrum["window_s"]))
-    columns = {n: results[n][rows] for n in (spec.force, spec.angle)
-               if n is not None and n in results}
-    worker.submit("spectrum_figures", time=results.time[rows], columns=columns, spec=spec,
-                  out_dir=out, spectrum=spectrum)
 
 
 def _interrupt_text() -> str:
@@ -517,12 +525,10 @@ def _execute_streamed(scn: Scenario, files: Mapping[str, Path], *, quiet: bool |
     return results, rec
 
 
-def _loaded(path: Path, results: Results) -> Results:
-    full = read_hdf5(path)
-    full.metadata = results.metadata
+def _stored(path: Path, results: Results) -> StoredResults:
+    """``results.h5`` at ``path`` as results read on demand, with the run's metadata and report."""
+    stored = StoredResults(path, metadata=results.metadata)
     report = getattr(results, "report", None)
     if report is not None:
-        full.report = report  # type: ignore[attr-defined]
-    return full
-
-
+        stored.report = report  # type: ignore[attr-defined]
+    return stored
