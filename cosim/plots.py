@@ -42,8 +42,7 @@ from .results import ROW_BLOCK, Results, amplitude_spectrum, atomic_write
 __all__ = ["orbit_figure", "contact_force_figure", "spectrum_figure", "save_figure",
            "rotating_frame", "scenario_figures", "run_figures", "spectrum_figures",
            "min_max_decimate", "decimate_rows", "orbit_figure_of", "contact_force_figure_of",
-           "run_figures_of", "spectrum_figures_of", "stored_run_figures",
-           "stored_spectrum_figures"]
+           "run_figures_of", "spectrum_figures_of"]
 
 _MM = 1e3
 
@@ -434,14 +433,6 @@ def run_figures_of(results, spec, out_dir: str | os.PathLike) -> dict[str, Path]
     return files
 
 
-def stored_run_figures(path: str | os.PathLike, spec,
-                       out_dir: str | os.PathLike) -> dict[str, Path]:
-    """:func:`run_figures` of the signals in ``path`` (a ``results.h5``), read as needed."""
-    from .stored import StoredResults
-
-    return run_figures_of(StoredResults(path), spec, out_dir)
-
-
 def spectrum_figures(time, columns: Mapping[str, np.ndarray], spec,
                      out_dir: str | os.PathLike, *,
                      spectrum: Mapping[str, Any] | None = None) -> dict[str, Path]:
@@ -471,14 +462,6 @@ def spectrum_figures_of(results, spec, out_dir: str | os.PathLike, *,
     fig = spectrum_figure(t, results.column(spec.force, rows), speed=speed, marks=marks,
                           title=title)
     return {"contact_spectrum": save_figure(fig, Path(out_dir) / "contact_spectrum.png")}
-
-
-def stored_spectrum_figures(path: str | os.PathLike, spec, out_dir: str | os.PathLike, *,
-                            spectrum: Mapping[str, Any] | None = None) -> dict[str, Path]:
-    """:func:`spectrum_figures` of the signals in ``path`` (a ``results.h5``)."""
-    from .stored import StoredResults
-
-    return spectrum_figures_of(StoredResults(path), spec, out_dir, spectrum=spectrum)
 
 
 def _spectrum_window(results, spectrum: Mapping[str, Any] | None):

@@ -420,16 +420,17 @@ def _write_files(scn: Scenario, rf: RunFolder, results: Results, streamed, hook,
         summary["error"] = _interrupt_text()
     figures: dict[str, Any] = {}
     try:
-        # post-processing reads the columns it needs from results.h5, never every row
-        stored = _stored(files["hdf5"], results)
-        if plotting and len(stored) > 1:  # drawn while the summary is computed
-            worker.submit("stored_run_figures", path=files["hdf5"], spec=scn.plots, out_dir=out)
+        # post-processing reads the columns it needs (from the spool, else from results.h5),
+        # never every row; the figure process reads them itself
+        rows = results if isinstance(results, SpooledResults) else _stored(files["hdf5"], results)
+        if plotting and len(rows) > 1:  # drawn while the summary is computed
+            worker.submit("run_figures_of", results=rows, spec=scn.plots, out_dir=out)
         if hook is not None:
-            figures = _run_hook(scn, hook, stored, out, summary, final=rf.target)
+            figures = _run_hook(scn, hook, rows, out, summary, final=rf.target)
         if plotting:
-            if len(stored) > 1 and scn.plots.force is not None:
-                worker.submit("stored_spectrum_figures", path=files["hdf5"], spec=scn.plots,
-                              out_dir=out, spectrum=figures.get("spectrum"))
+            if len(rows) > 1 and scn.plots.force is not None:
+                worker.submit("spectrum_figures_of", results=rows, spec=scn.plots, out_dir=out,
+                              spectrum=figures.get("spectrum"))
             drawn, errors = worker.finish()
             files.update(drawn)
             if errors:  # a figure must not lose the results

@@ -26,12 +26,8 @@ from typing import Any
 
 import numpy as np
 
-from ..cosim.contact_metrics import (
-    contact_fraction,
-    harmonic_amplitude,
-    last_contact_time,
-    window,
-)
+from ..cosim.contact_metrics import contact_fraction, harmonic_amplitude
+from ..cosim.results import ROW_BLOCK
 from ..cosim.scenario import parse_scenario
 
 __all__ = ["summarize"]
@@ -40,6 +36,23 @@ __all__ = ["summarize"]
 def _parameter(meta, comp: str, name: str) -> float:
     """The value component ``comp``'s parameter ``name`` had in the run."""
     return float(meta["fmus"][comp]["parameter_values"][name])
+
+
+def _window(results, name: str, span: tuple[float, float]):
+    """``(time, column name)`` of the samples in ``span``."""
+    rows = results.rows(span)
+    return results.column("time", rows), results.column(name, rows)
+
+
+def _last_contact(results, force: str) -> float | None:
+    """:func:`~rotorcosim.cosim.contact_metrics.last_contact_time` of ``force > 0``, reading the column backwards a block at a time."""
+    for hi in range(len(results), 0, -ROW_BLOCK):
+        lo = max(0, hi - ROW_BLOCK)
+        hit = np.flatnonzero(results.column(force, slice(lo, hi)) > 0.0)
+        if hit.size:
+            k = lo + int(hit[-1])
+            return float(results.column("time", slice(k, k + 1))[0])
+    return None
 
 
 def summarize(results, *, rotor: str = "rotor", tdb: str = "tdb",
@@ -52,30 +65,31 @@ def summarize(results, *, rotor: str = "rotor", tdb: str = "tdb",
     m = _parameter(meta, rotor, "mass")
     e = _parameter(meta, rotor, "unbalance_eccentricity")
     speed = _parameter(meta, rotor, "speed")
-    t = results.time
-    f = results[force]
-    in_contact = f > 0.0
+    # the windows' rows only (results kept on disk are read a block at a time, never whole)
+    t_start = float(results.column("time", slice(0, 1))[0])
+    t_end = float(results.column("time", slice(-1, None))[0])
     actuation = next((ev for ev in sorted(scn.events, key=lambda ev: ev.time)
                       if f"{tdb}.whirl_amplitude" in ev.values), None)
-    t_act = actuation.time if actuation is not None else (passive_end or float(t[-1]))
+    t_act = actuation.time if actuation is not None else (passive_end or t_end)
     if passive_end is None:
         passive_end = t_act
-    passive = window(t, (float(t[0]), passive_end))
+    f_passive = results.column(force, results.rows((t_start, passive_end)))
     span = (passive_end - mean_window, passive_end)
+    t_span, f_span = _window(results, force, span)
     out: dict[str, Any] = {
         "scenario": scn.name,
         "unbalance_force_N": m * e * speed**2,
         "passive": {
-            "peak_contact_force_N": float(np.max(f[passive])) if passive.any() else 0.0,
-            "mean_contact_force_N": float(np.mean(f[window(t, span)])),
-            "contact_force_4x_amplitude_N": harmonic_amplitude(t, f, harmonic * speed, span),
-            "contact_fraction": contact_fraction(t, in_contact, span),
+            "peak_contact_force_N": float(np.max(f_passive)) if f_passive.size else 0.0,
+            "mean_contact_force_N": float(np.mean(f_span)),
+            "contact_force_4x_amplitude_N": harmonic_amplitude(t_span, f_span, harmonic * speed,
+                                                               span),
+            "contact_fraction": contact_fraction(t_span, f_span > 0.0, span),
             "window_s": list(span),
         },
     }
-    t_end = float(t[-1])
     final = (t_end - final_window, t_end)
-    last = last_contact_time(t, in_contact)
+    t_final, f_final = _window(results, force, final)
     active = {
         "actuation_start_s": t_act if actuation is not None else None,
         "whirl_amplitude_m": (actuation.values.get(f"{tdb}.whirl_amplitude")
@@ -83,9 +97,9 @@ def summarize(results, *, rotor: str = "rotor", tdb: str = "tdb",
         "whirl_phase_rad": (actuation.values.get(f"{tdb}.whirl_phase",
                                                  _parameter(meta, tdb, "whirl_phase"))
                             if actuation is not None else None),
-        "recovered": bool(not np.any(in_contact[window(t, final)])),
-        "last_contact_s": last,
-        "contact_fraction_final": contact_fraction(t, in_contact, final),
+        "recovered": bool(not np.any(f_final > 0.0)),
+        "last_contact_s": _last_contact(results, force),
+        "contact_fraction_final": contact_fraction(t_final, f_final > 0.0, final),
     }
     out["active"] = active
     # what contact_spectrum.png shows: the window of the harmonic figure above, its line marked
