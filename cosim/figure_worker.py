@@ -11,8 +11,11 @@ summary. Each PNG is written atomically (a temporary file renamed into
 place); :meth:`FigureWorker.finish` returns only when every job submitted is
 complete or has failed, so no figure is written after it.
 
-The data of a job go through a temporary file (a pipe could fill and block the
-parent while the child still imports), named on the job pipe; the child
+The arguments of a job go through a temporary file (a pipe could fill and block the
+parent while the child still imports), named on the job pipe; a run hands over
+its results as a view of the rows on disk
+(:class:`~rotorcosim.cosim.stored.SpooledResults`), and the child reads the columns
+each figure needs a block at a time, not the whole run. The child
 answers each job on a second pipe with the files it wrote or its error.
 The child ignores SIGINT (an interrupt stops the run, the parent decides what
 to keep) and ends on SIGTERM (:meth:`FigureWorker.abort`) leaving no

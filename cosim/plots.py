@@ -465,7 +465,17 @@ def spectrum_figures_of(results, spec, out_dir: str | os.PathLike, *,
 
 
 def _spectrum_window(results, spectrum: Mapping[str, Any] | None):
-    """``(rows, marks, title)`` of the spectrum: the summary's window, else the last half."""
+    """``(rows, marks, title)`` of the spectrum: the summary's window, else the last half.
+
+    ``results``: the run's results (``rows`` is a slice), or its time vector
+    (``rows`` is then a boolean mask of it).
+    """
+    if isinstance(results, np.ndarray):
+        t = results
+        rows, marks, title = _spectrum_window(_Arrays(len(t), {"time": t}), spectrum)
+        mask = np.zeros(len(t), dtype=bool)
+        mask[rows] = True
+        return mask, marks, title
     n = len(results)
     if spectrum and spectrum.get("window_s") is not None:
         t0, t1 = (float(x) for x in spectrum["window_s"])

@@ -4,8 +4,9 @@
 output folder, builds/resolves and instantiates every FMU, runs, and writes the
 run's files (results.csv, results.h5, summary.json, plots) into a temporary
 folder that is moved into place whole
-(:class:`~rotorcosim.cosim.runfolder.RunFolder`); long runs stream their rows to
-disk. The loop itself is :class:`~rotorcosim.cosim.execution.Execution`.
+(:class:`~rotorcosim.cosim.runfolder.RunFolder`). The rows go to disk in chunks
+while the loop runs (:mod:`.stored`), so a run's memory does not grow with
+simulated time. The loop itself is :class:`~rotorcosim.cosim.execution.Execution`.
 """
 
 from __future__ import annotations
@@ -57,8 +58,10 @@ log = logging.getLogger("rotorcosim.cosim")
 class RunResult:
     """Outcome of :func:`run_scenario`.
 
-    With ``[outputs] stream = true`` the rows went to the files during the
-    run: ``results`` then has no rows (but the metadata, ``partial`` and
+    ``results`` reads its columns from the run folder's ``results.h5`` when
+    asked for (:class:`~rotorcosim.cosim.stored.StoredResults`). With
+    ``[outputs] stream = true`` the rows went to the files during the run:
+    ``results`` then has no rows (but the metadata, ``partial`` and
     ``error``); :meth:`load` reads them back.
     """
 
@@ -260,10 +263,14 @@ def run_scenario(scenario: str | Path | Scenario, *, out_dir: str | Path,
     force:
         Replace an output folder whose content is not a run's.
 
-    With ``[outputs] stream = true`` the rows are appended in chunks to the
-    files during the run, so memory does not grow with simulated time;
-    summary statistics are accumulated on the fly. A ``[summary]`` hook or
-    ``[plots]`` reads the rows back from ``results.h5`` after the run.
+    Memory does not grow with simulated time: the rows are appended in chunks
+    to a spool in the temporary folder during the run (:func:`_execute_spooled`);
+    the files, the statistics, the ``[summary]`` hook (given
+    :class:`~rotorcosim.cosim.stored.SpooledResults`) and the figures read it a
+    column or a block of rows at a time. With ``[outputs] stream = true`` the
+    result files themselves are appended to during the run, summary
+    statistics are accumulated on the fly, and the hook and figures read the
+    columns from ``results.h5``.
 
     Returns
     -------

@@ -126,7 +126,7 @@ def test_an_interrupt_while_the_figures_are_drawn_ends_the_figure_process(tmp_pa
     if not _can_fork():
         pytest.skip("fork is not available here")
 
-    def slow(time, columns, spec, out_dir):
+    def slow(results, spec, out_dir):
         from rotorcosim.cosim.results import atomic_write
 
         with atomic_write(out_dir / "orbit.png", "wb"):
@@ -136,7 +136,7 @@ def test_an_interrupt_while_the_figures_are_drawn_ends_the_figure_process(tmp_pa
             _time.sleep(60)
         return {}
 
-    monkeypatch.setattr(plots, "run_figures", slow)
+    monkeypatch.setattr(plots, "run_figures_of", slow)
     previous = signal.signal(signal.SIGALRM, lambda *a: (_ for _ in ()).throw(KeyboardInterrupt))
     t0 = time.monotonic()
     try:
