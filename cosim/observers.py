@@ -239,6 +239,44 @@ class StreamingObserver(TimeSeriesObserver):
         if self._fill == self.chunk:
             self.flush()
 
+    def observe_rows(self, ks: np.ndarray, values: np.ndarray) -> None:
+        """Record rows ``values[n]`` of points ``ks[n]`` at once (the compiled loop's rows).
+
+        The rows :meth:`observe` would record one by one from the same values:
+        a component with ``step_ratio = N`` read only at its own communication
+        points (and at the first row), its values held in between.
+        """
+        n = len(ks)
+        if not n:
+            return
+        block = np.array(values, dtype=float)
+        first = self.rows == 0
+        for _, _, cols, ratio, _ in self._reads:
+            if ratio == 1:
+                continue
+            read = np.asarray(ks) % ratio == 0
+            read[0] |= first
+            src = np.maximum.accumulate(np.where(read, np.arange(n), -1))
+            held = block[np.maximum(src, 0)][:, cols]
+            held[src < 0] = self._last[cols]
+            block[:, cols] = held
+        times = (self.context.start_ticks + np.asarray(ks, dtype=np.int64)
+                 * self.context.step_ticks) / TICKS_PER_SECOND
+        self._last[:] = block[-1]
+        if self.first_time is None:
+            self.first_time = float(times[0])
+        self.last_time = float(times[-1])
+        self.rows += n
+        i = 0
+        while i < n:  # into the chunk buffer, handed on whenever it is full
+            take = min(self.chunk - self._fill, n - i)
+            self.time[self._fill:self._fill + take] = times[i:i + take]
+            self.data[self._fill:self._fill + take] = block[i:i + take]
+            self._fill += take
+            i += take
+            if self._fill == self.chunk:
+                self.flush()
+
     def flush(self) -> None:
         """Hand the buffered rows to the writers and the statistics."""
         n = self._fill

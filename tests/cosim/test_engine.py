@@ -281,3 +281,41 @@ def system_program(system, slaves, *, mode, step_ticks):
 def free(slaves):
     for s in slaves.values():
         s.free()
+
+
+class _Rows:
+    """A stream writer that keeps what it is handed (to compare streamed rows)."""
+
+    def open(self, names, units):
+        self.time, self.values = [], []
+
+    def append(self, time, values):
+        self.time.append(np.array(time))
+        self.values.append(np.array(values))
+
+    def arrays(self):
+        return np.concatenate(self.time), np.concatenate(self.values)
+
+
+@pytest.mark.parametrize("ratios", [{}, MULTI_RATE], ids=["single-rate", "multi-rate"])
+def test_streamed_rows_of_the_compiled_loop_are_those_of_the_python_loop(two_rotors, ratios):
+    """StreamingObserver takes the compiled loop's rows in blocks (observe_rows): a 7-row
+    chunk, every row and every third row, held values of the 2- and 3-step components."""
+    from rotorcosim.cosim.observers import StreamingObserver
+
+    rows = {}
+    for engine in ("compiled", "python"):
+        writers = [_Rows(), _Rows()]
+        streams = [StreamingObserver(RECORDED, interval=1e-5, writers=[writers[0]], chunk=7),
+                   StreamingObserver(RECORDED, interval=3e-5, writers=[writers[1]], chunk=7)]
+        memory = TimeSeriesObserver(RECORDED, interval=1e-5)
+        system = two_rotors.system(two_rotors.scaled, step_ratios=ratios)
+        simulate(system, master("jacobi", engine, "linear"), stop_time=3e-3,
+                 events=[Event(1.2e-3, {"a.beta": 1.0})], observers=[*streams, memory])
+        rows[engine] = [w.arrays() for w in writers] + [memory.arrays()]
+        assert streams[0].rows == 301 and streams[1].rows == 101
+        assert streams[0].last_time == pytest.approx(3e-3, abs=1e-15)
+    for (tc, vc), (tp, vp) in zip(rows["compiled"], rows["python"]):
+        assert np.array_equal(tc, tp) and np.array_equal(vc, vp)
+    (t_stream, v_stream), _, (t_mem, v_mem) = rows["compiled"]
+    assert np.array_equal(t_stream, t_mem) and np.array_equal(v_stream, v_mem)
