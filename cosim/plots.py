@@ -160,6 +160,11 @@ def _circle(ax, r, **kw):
 #: points of an orbit line drawn at a time: a longer line is drawn in pieces of this many
 #: points, each read when it is drawn, so that a figure's memory does not grow with the run
 LINE_CHUNK = ROW_BLOCK
+#: points of a decimated time trace of a run longer than LINE_CHUNK rows drawn at a time:
+#: the antialiasing rasterizer's memory grows with the length of the strokes it fills at
+#: once, and the min/max strokes of a decimated trace get longer as each pixel column
+#: covers more of a longer run
+TRACE_PIECE = 1024
 
 
 class _Arrays:
@@ -182,48 +187,48 @@ class _Arrays:
 
 
 class _PiecewiseLine(Line2D):
-    """A line of ``n`` points drawn ``LINE_CHUNK`` points at a time (joined end to end).
+    """A line of ``n`` points drawn ``piece`` points at a time (joined end to end).
 
     It holds only the corners of its bounding box (what the axes' data
     limits and the legend use); ``read(lo, hi)`` gives points ``lo:hi`` as
     ``(x, y)`` when the figure is drawn.
     """
 
-    def __init__(self, read, n: int, corners):
+    def __init__(self, read, n: int, corners, piece: int = LINE_CHUNK):
         super().__init__(*corners)
-        self._read, self._n = read, n
+        self._read, self._n, self._piece = read, n, piece
 
     def draw(self, renderer):
         corners = self.get_data()
         try:
-            for lo in range(0, self._n - 1, LINE_CHUNK):
-                self.set_data(*self._read(lo, min(lo + LINE_CHUNK + 1, self._n)))
+            for lo in range(0, self._n - 1, self._piece):
+                self.set_data(*self._read(lo, min(lo + self._piece + 1, self._n)))
                 super().draw(renderer)
         finally:
             self.set_data(*corners)
             self.stale = False
 
 
-def _line(ax, read, n: int, **kw) -> Line2D:
+def _line(ax, read, n: int, *, piece: int = LINE_CHUNK, **kw) -> Line2D:
     """``ax.plot`` of the points ``read(lo, hi) -> (x, y)``, ``0 <= lo < hi <= n``.
 
-    Up to :data:`LINE_CHUNK` points: one ordinary line. A longer line is drawn
+    Up to ``piece`` points: one ordinary line. A longer line is drawn
     piecewise (:class:`_PiecewiseLine`, the same style and data limits), so
     its points are never all in memory; its pixels may differ from those of
     one line where the pieces join and overlap (antialiased edges).
     """
-    if n <= LINE_CHUNK:
+    if n <= piece:
         return ax.plot(*read(0, n), **kw)[0]
     low, high = np.full(2, np.inf), np.full(2, -np.inf)
-    for lo in range(0, n, LINE_CHUNK):
-        for k, c in enumerate(read(lo, min(lo + LINE_CHUNK, n))):
+    for lo in range(0, n, piece):
+        for k, c in enumerate(read(lo, min(lo + piece, n))):
             c = c[np.isfinite(c)]
             if c.size:
                 low[k], high[k] = min(low[k], c.min()), max(high[k], c.max())
     finite = bool(np.all(np.isfinite(low)))
     corners = ([low[0], high[0]], [low[1], high[1]]) if finite else ([np.nan], [np.nan])
     proto = ax.plot(*corners, **kw)[0]  # the style (and colour) ax.plot gives this line
-    line = _PiecewiseLine(read, n, corners)
+    line = _PiecewiseLine(read, n, corners, piece)
     line.update_from(proto)
     proto.remove()
     return ax.add_line(line)
@@ -314,29 +319,32 @@ def contact_force_figure_of(results, force: str, *, x_b: str | None = None,
     """:func:`contact_force_figure` of the columns named ``force``, ... of ``results``.
 
     Each line is reduced by :func:`decimate_rows` while its column is read a
-    block at a time.
+    block at a time; for runs of more than :data:`LINE_CHUNK` rows it is drawn
+    :data:`TRACE_PIECE` points at a time.
     """
     n = len(results)
+    piece = TRACE_PIECE if n > LINE_CHUNK else None
 
-    def trace(name, scale=1.0):
+    def plot(ax, name, scale=1.0, **kw):
         def read_y(lo, hi):
             y = results.column(name, slice(lo, hi))
             return y if scale == 1.0 else y * scale
-        return decimate_rows(lambda lo, hi: results.column("time", slice(lo, hi)), read_y, n)
+        t, y = decimate_rows(lambda lo, hi: results.column("time", slice(lo, hi)), read_y, n)
+        _line(ax, lambda lo, hi: (t[lo:hi], y[lo:hi]), len(t), piece=piece or len(t), **kw)
 
     rows = 2 if x_b is not None or y_b is not None else 1
     fig = Figure(figsize=(8.0, 3.0 * rows), layout="constrained")
     ax = fig.add_subplot(rows, 1, 1)
-    ax.plot(*trace(force), lw=0.6)
+    plot(ax, force, lw=0.6)
     ax.set_ylabel("contact force (N)")
     ax.grid(True, lw=0.3)
     ax.set_title(title or "contact force")
     if rows == 2:
         ax2 = fig.add_subplot(rows, 1, 2, sharex=ax)
         if x_b is not None:
-            ax2.plot(*trace(x_b, _MM), lw=0.6, label="x_b")
+            plot(ax2, x_b, _MM, lw=0.6, label="x_b")
         if y_b is not None:
-            ax2.plot(*trace(y_b, _MM), lw=0.6, label="y_b")
+            plot(ax2, y_b, _MM, lw=0.6, label="y_b")
         ax2.set_ylabel("TDB displacement (mm)")
         ax2.legend(loc="upper right", fontsize=8)
         ax2.grid(True, lw=0.3)
