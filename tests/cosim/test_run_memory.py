@@ -42,7 +42,7 @@ variables = ["rotor.x_tdb", "rotor.y_tdb", "rotor.angle", "tdb.f_normal", "tdb.x
 
 [summary]
 function = "rotorcosim.studies.fig9:summarize"
-options = {{ passive_end = 0.5, mean_window = 0.1, final_window = 0.1 }}
+options = {{ passive_end = 0.15, mean_window = 0.05, final_window = 0.05 }}
 
 [plots]
 orbit = ["rotor.x_tdb", "rotor.y_tdb"]
@@ -100,7 +100,7 @@ def test_run_memory_does_not_grow_with_simulated_time(tmp_path, monkeypatch):
     monkeypatch.setattr(threading, "active_count", lambda: 2)
     n = 33_001
     assert n > ROW_BLOCK  # both runs are longer than a block of rows
-    _peak(tmp_path / "warm", 6_001)  # imports and caches
+    _peak(tmp_path / "warm", 2_001)  # imports and caches
     short, r1 = _peak(tmp_path, n)
     long, r2 = _peak(tmp_path, 2 * n - 1)
     column = 8 * (n - 1)  # one column of the extra rows
