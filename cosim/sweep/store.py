@@ -36,6 +36,10 @@ log = logging.getLogger("rotorcosim.cosim.sweep")
 #: columns every row has, in this order, after ``index``, ``point`` and the parameters
 GENERIC_COLUMNS: tuple[str, ...] = ("status", "error", "reached_time", "wall_time_s")
 
+#: columns read back as text whatever they look like (a point key is 16 hex digits,
+#: which may be all decimal digits or read as a float, e.g. ``55101141439400e0``)
+TEXT_COLUMNS: tuple[str, ...] = ("point", "status", "error")
+
 
 def read_journal(path: str | os.PathLike) -> dict[str, dict[str, Any]]:
     """Records of ``sweep.jsonl`` by point key (the last record of a key wins).
@@ -172,7 +176,8 @@ def _parse_cell(s: str) -> Any:
 
 
 def read_sweep_csv(path: str | os.PathLike) -> tuple[list[str], list[dict[str, Any]]]:
-    """Read ``sweep.csv`` back: ``(columns, rows)`` with numbers, booleans and ``None``."""
+    """Read ``sweep.csv`` back: ``(columns, rows)`` with numbers, booleans and ``None``
+    (:data:`TEXT_COLUMNS` stay text)."""
     with open(path, newline="", encoding="utf-8") as fh:
         r = list(csv.reader(fh))
     if not r:
@@ -182,5 +187,6 @@ def read_sweep_csv(path: str | os.PathLike) -> tuple[list[str], list[dict[str, A
     for i, line in enumerate(r[1:], start=2):
         if len(line) != len(cols):
             raise ValueError(f"{path}: line {i}: expected {len(cols)} cells, found {len(line)}")
-        rows.append({c: _parse_cell(v) for c, v in zip(cols, line)})
+        rows.append({c: (v if c in TEXT_COLUMNS and v != "" else _parse_cell(v))
+                     for c, v in zip(cols, line)})
     return cols, rows

@@ -469,6 +469,15 @@ def test_sweep_csv_is_written_atomically(tmp_path):
     assert read_sweep_csv(p) == (["index", "a", "ok"], [{"index": 0, "a": 0.1, "ok": True}])
 
 
+def test_point_keys_read_back_as_text(tmp_path):
+    """A point key is 16 hex digits: some are all decimal digits, some read as a float."""
+    p = tmp_path / "sweep.csv"
+    rows = [{"index": 0, "point": "55101141439400e0", "status": "complete", "a": 1.5},
+            {"index": 1, "point": "0123456789012345", "status": "failed", "a": 2.0}]
+    write_sweep_csv(p, ["index", "point", "status", "a"], rows)
+    assert read_sweep_csv(p) == (["index", "point", "status", "a"], rows)
+
+
 def test_default_metric_rules():
     rows = [{"status": "complete", "p": 1.0, "t.wall_time_s": 0.3, "same": 2.0, "echo": 1.0,
              "name": "x", "hit": True},
