@@ -226,8 +226,17 @@ def _ask(ref: FileRef, timeout: float) -> bytes:
 #: dies takes no queued task with it); a task whose worker dies is tried on one more
 #: worker (a task that was merely on the same worker then completes), then reported
 #: as failed (``KilledWorker``). No dashboard (its HTTP endpoints get a free port).
+#: The workers' housekeeping wakes less often: the statistical profiler (every 10 ms)
+#: is off, the event-loop tick (20 ms), system monitor (0.5 s) and the nannies' memory
+#: monitor (0.1 s) run every second. On a machine whose cores are all busy solving, each
+#: wake-up preempts a solve; with the defaults an IPOPT start took 10-20 % longer on a
+#: local worker than in a plain process beside another (benchmarks/bench_multistart.py).
 LOCAL_CLUSTER_CONFIG: dict[str, Any] = {"distributed.scheduler.allowed-failures": 1,
-                                        "distributed.scheduler.worker-saturation": 1.0}
+                                        "distributed.scheduler.worker-saturation": 1.0,
+                                        "distributed.worker.profile.enabled": False,
+                                        "distributed.admin.tick.interval": "1s",
+                                        "distributed.admin.system-monitor.interval": "1s",
+                                        "distributed.worker.memory.monitor-interval": "1s"}
 
 
 def _default_workers() -> int:
