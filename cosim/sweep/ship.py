@@ -229,8 +229,9 @@ def _ask(ref: FileRef, timeout: float) -> bytes:
 #: The workers' housekeeping wakes less often: the statistical profiler (every 10 ms)
 #: is off, the event-loop tick (20 ms), system monitor (0.5 s) and the nannies' memory
 #: monitor (0.1 s) run every second. On a machine whose cores are all busy solving, each
-#: wake-up preempts a solve; with the defaults an IPOPT start took 10-20 % longer on a
-#: local worker than in a plain process beside another (benchmarks/bench_multistart.py).
+#: wake-up preempts a solve: with the defaults fig9's 72 first-pass IPOPT starts took
+#: 23-24 % longer on two local workers than on a plain 2-process pool, with these
+#: settings 12-22 % (pairs measured one after the other; docs/optimization.md).
 LOCAL_CLUSTER_CONFIG: dict[str, Any] = {"distributed.scheduler.allowed-failures": 1,
                                         "distributed.scheduler.worker-saturation": 1.0,
                                         "distributed.worker.profile.enabled": False,
