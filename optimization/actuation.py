@@ -181,7 +181,7 @@ class ActuationOptions:
         Fine grid on which the solution is checked (exchange method).
     refinements:
         Most exchange passes (the violating local minima of ``tau``, refined in
-        ``theta``, are added each pass).
+        ``theta``, are tracked from the next pass on: :class:`AngleSet`).
     exchange_tol:
         Relative shortfall of ``min tau`` below the margin that triggers a pass.
     phase_starts:
@@ -339,8 +339,6 @@ class AngleSet:
         """How many of its constraints are on ``tau``: two per fixed angle, four per window."""
         return 2 * len(self.fixed) + 4 * len(self.windows)
 
-    def __len__(self) -> int:
-        return len(self.fixed) + len(self.windows)
 
 
 def _in_window(t: float, w: tuple[float, float]) -> bool:
@@ -355,15 +353,15 @@ def recovery_block(ap: ActuationProblem, act, angles: AngleSet, u_bounce: float,
     ``act``: the physical actuation ``(x_c, y_c, F_x, F_y)`` (m, N) as a CasADi
     expression of the decision variables; ``counter``: whether the counter-force
     is used. Returns ``{"z", "lbz", "ubz", "cons"}``: the block's own variables
-    (penetrations ``s_j`` at the fixed angles, orbit A in ``c_rb``, then the
-    angle and penetration of each tracked minimum) with their bounds, and its
-    constraints as ``(expression, lower, upper)``: normal balance, tangential
-    deficit ``>= existence_margin``, orbit A and its gap, the AMB current
-    budget, where trapped bounce orbits exist (``u_bounce`` finite) the
-    effective-unbalance bound and, for each window of ``angles``, the normal
-    balance either side of its angle, ``d tau / d theta = 0`` there and
-    ``tau >= existence_margin``. The single-model NLP has one block; :mod:`.robust` has one per model
-    and probe, all sharing ``act``.
+    (penetrations ``s_j`` at the fixed angles, orbit A in ``c_rb``, the angle of
+    each tracked minimum, then the penetrations either side of each) with their
+    bounds, and its constraints as ``(expression, lower, upper)``: normal
+    balance, tangential deficit ``>= existence_margin``, orbit A and its gap,
+    the AMB current budget, where trapped bounce orbits exist (``u_bounce``
+    finite) the effective-unbalance bound and, for each window of ``angles``,
+    the normal balance either side of its angle, ``d tau / d theta = 0`` there
+    and ``tau >= existence_margin``. The single-model NLP has one block;
+    :mod:`.robust` has one per model and probe, all sharing ``act``.
     """
     p, lim = ap.problem, ap.limits
     f_max = ap.max_counter_force
@@ -509,7 +507,6 @@ class StartTask:
     x0: np.ndarray  # the start's scaled actuation; the rest of the point is made where it is solved
 
 
-# (token, angles, ...) -> (solver, bounds) of the latest passes solved in this process
 # key -> (solver, bounds) of the latest passes solved in this process
 _SOLVERS: OrderedDict = OrderedDict()
 
