@@ -7,8 +7,7 @@ child imports :mod:`~rotorcosim.cosim.plots` (and so matplotlib) while the
 parent sets up and runs the co-simulation, then draws each job the parent
 hands it (:meth:`FigureWorker.submit`, a function of :mod:`.plots` and its
 keyword arguments) while the parent writes the results and computes the
-summary, each job in a process forked from the child (matplotlib already
-imported), so a run's figures are drawn side by side. Each PNG is written atomically (a temporary file renamed into
+summary. Each PNG is written atomically (a temporary file renamed into
 place); :meth:`FigureWorker.finish` returns only when every job submitted is
 complete or has failed, so no figure is written after it.
 
@@ -16,14 +15,12 @@ The arguments of a job go through a temporary file (a pipe could fill and block 
 parent while the child still imports), named on the job pipe; a run hands over
 its results as a view of the rows on disk
 (:class:`~rotorcosim.cosim.stored.SpooledResults`), and the child reads the columns
-each figure needs a block at a time, not the whole run. Once the parent has
-named every job the child answers each, in order, on a second pipe with the
-files it wrote or its error.
+each figure needs a block at a time, not the whole run. The child
+answers each job on a second pipe with the files it wrote or its error.
 The child ignores SIGINT (an interrupt stops the run, the parent decides what
-to keep) and ends on SIGTERM (:meth:`FigureWorker.abort`), with its drawing
-processes, leaving no temporary file behind. Where ``fork`` is not available,
-or other threads run in the process, jobs are drawn in the calling process at
-:meth:`submit`.
+to keep) and ends on SIGTERM (:meth:`FigureWorker.abort`) leaving no
+temporary file behind. Where ``fork`` is not available, or other threads run
+in the process, jobs are drawn in the calling process at :meth:`submit`.
 
 Example
 -------
@@ -154,7 +151,14 @@ class FigureWorker:
     def _reap(self) -> None:
         pid, self._pid = self._pid, None
         if pid is not None:
-            _wait(pid)
+            while True:
+                try:
+                    os.waitpid(pid, 0)
+                    break
+                except InterruptedError:
+                    continue
+                except ChildProcessError:
+                    break
         if self._spool is not None:
             import shutil
 
@@ -183,80 +187,23 @@ def _terminate(signum, frame):
 
 
 def _serve(job_fd: int, ans_fd: int) -> int:
-    """The child's loop: import the figure code, then draw each job named on ``job_fd``.
-
-    Each job is drawn in a process of its own, forked from this one once the
-    figure code is imported, so the figures of a run are drawn side by side on
-    the cores the co-simulation has left; their answers go back in the order
-    of the jobs once the parent has named them all (:meth:`FigureWorker.finish`).
-    """
+    """The child's loop: import the figure code, then draw each job named on ``job_fd``."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _terminate)
     with contextlib.suppress(Exception):  # an import error is reported by each job
         from . import plots  # noqa: F401  (matplotlib, while the parent runs)
-    drawers: list[tuple[int, str]] = []   # (pid, answer file), in the order of the jobs
-    running: set[int] = set()
-    try:
-        with os.fdopen(job_fd, "rb") as jobs, os.fdopen(ans_fd, "wb") as answers:
-            for line in jobs:
-                pid, answer_path = _fork_drawer(line.decode().rstrip("\n"))
-                drawers.append((pid, answer_path))
-                running.add(pid)
-            for pid, answer_path in drawers:
-                _wait(pid)
-                running.discard(pid)
-                pickle.dump(_answer(answer_path), answers, protocol=pickle.HIGHEST_PROTOCOL)
-                answers.flush()
-    finally:  # ended (SIGTERM) or failed: no drawer outlives this process
-        for pid in running:
-            with contextlib.suppress(ProcessLookupError):
-                os.kill(pid, signal.SIGTERM)
-        for pid in running:
-            _wait(pid)
-    return 0
-
-
-def _fork_drawer(job_path: str) -> tuple[int, str]:
-    """Draw the job in ``job_path`` in a forked process that writes its answer to a file."""
-    answer_path = job_path + ".answer"
-    pid = os.fork()
-    if pid == 0:  # the drawer: never returns into the caller's code
-        code = 1
-        try:
+    with os.fdopen(job_fd, "rb") as jobs, os.fdopen(ans_fd, "wb") as answers:
+        for line in jobs:
+            path = line.decode().rstrip("\n")
+            function = kwargs = None  # the last job's data go before the next job's come
             try:
-                with open(job_path, "rb") as fh:
+                with open(path, "rb") as fh:
                     function, kwargs = pickle.load(fh)
-                os.unlink(job_path)
+                os.unlink(path)
             except Exception as exc:  # noqa: BLE001 - reported to the parent
                 answer: tuple[str, Any] = ("error", f"{type(exc).__name__}: {exc}")
             else:
                 answer = _draw(function, kwargs)
-            with open(answer_path + ".tmp", "wb") as fh:
-                pickle.dump(answer, fh, protocol=pickle.HIGHEST_PROTOCOL)
-            os.replace(answer_path + ".tmp", answer_path)
-            code = 0
-        finally:
-            os._exit(code)
-    return pid, answer_path
-
-
-def _wait(pid: int) -> None:
-    while True:
-        try:
-            os.waitpid(pid, 0)
-            return
-        except InterruptedError:
-            continue
-        except ChildProcessError:
-            return
-
-
-def _answer(answer_path: str) -> tuple[str, Any]:
-    """A drawer's answer, or an error if it ended without one."""
-    try:
-        with open(answer_path, "rb") as fh:
-            answer = pickle.load(fh)
-        os.unlink(answer_path)
-        return answer
-    except (OSError, EOFError, pickle.UnpicklingError):
-        return "error", "a figure's drawing process ended before it drew the figure"
+            pickle.dump(answer, answers, protocol=pickle.HIGHEST_PROTOCOL)
+            answers.flush()
+    return 0

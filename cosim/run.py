@@ -430,10 +430,8 @@ def _write_files(scn: Scenario, rf: RunFolder, results: Results, streamed, hook,
         # post-processing reads the columns it needs (from the spool, else from results.h5),
         # never every row; the figure process reads them itself
         rows = results if isinstance(results, SpooledResults) else _stored(files["hdf5"], results)
-        if plotting and len(rows) > 1:  # drawn while the summary is computed, side by side
-            for figure in ("orbit", "contact_force"):
-                worker.submit("run_figures_of", results=rows, spec=scn.plots, out_dir=out,
-                              figures=(figure,))
+        if plotting and len(rows) > 1:  # drawn while the summary is computed
+            worker.submit("run_figures_of", results=rows, spec=scn.plots, out_dir=out)
         if hook is not None:
             figures = _run_hook(scn, hook, rows, out, summary, final=rf.target)
         if plotting:

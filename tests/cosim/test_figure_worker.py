@@ -126,7 +126,7 @@ def test_an_interrupt_while_the_figures_are_drawn_ends_the_figure_process(tmp_pa
     if not _can_fork():
         pytest.skip("fork is not available here")
 
-    def slow(results, spec, out_dir, **_which):
+    def slow(results, spec, out_dir):
         from rotorcosim.cosim.results import atomic_write
 
         with atomic_write(out_dir / "orbit.png", "wb"):
