@@ -6,16 +6,21 @@ threads:
 
 * ``serial``: the plain call, in a process with no cluster (what
   ``rotorcosim optimize trapped-mode`` does without ``--workers``);
-* ``spread``: the same call with ``starts_map=ClusterMap(client)`` on a
-  ``LocalCluster`` of ``--workers`` processes, started and warmed before the
-  clock starts (worker start-up and the round trip of an empty task are
-  reported apart);
+* ``pool``: the same call with ``starts_map`` a ``LocalPool`` of
+  ``--workers`` processes (what ``--workers`` does);
+* ``dask``: the same call with ``starts_map=ClusterMap(client)`` on a
+  ``LocalCluster`` of ``--workers`` processes (what ``--scheduler`` does on a
+  cluster);
+
+  both back-ends are started and warmed before the clock starts (worker
+  start-up and the round trip of an empty task are reported apart);
 * ``pair`` (``--ceiling``): two serial children at the same moment. Their
   throughput against one alone is what the machine gives two independent
   solvers (shared caches, memory bandwidth, the hypervisor), the ceiling of
   any spreading over its cores.
 
-Each case runs ``--repeat`` times, serial and spread alternating; the table
+Each case runs ``--repeat`` times, serial and the back-ends of ``--back-ends``
+in turn (the order rotating); the table
 gives medians, the speed-up of the medians, and Amdahl's bound: the serial
 time over its serial remainder plus its first-pass solves split over the
 workers (the remainder is everything but those solves: the bounce threshold
@@ -25,6 +30,7 @@ Every spread optimum is compared bit for bit with the serial one.
 Command::
 
     .venv/bin/python benchmarks/bench_multistart.py                      # 6 and 12, 3 repeats
+    .venv/bin/python benchmarks/bench_multistart.py --back-ends pool,dask  # both back-ends
     .venv/bin/python benchmarks/bench_multistart.py --phase-starts 6 --repeat 1 --ceiling
 
 Writes ``runs/bench_multistart/bench_multistart.json``.
@@ -62,6 +68,18 @@ def child(mode: str, k: int, workers: int) -> None:
     """One measurement in this (fresh) process; prints one JSON line."""
     if mode == "serial":
         out = _optimize(k)
+    elif mode == "pool":
+        from rotorcosim.optimization.distributed import LocalPool
+
+        t0 = time.perf_counter()
+        with LocalPool(workers) as pool:
+            pool(abs, range(4))                       # started and imported
+            startup = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            pool(abs, range(200))
+            empty = (time.perf_counter() - t0) / 200
+            out = _optimize(k, pool)
+        out.update(startup_s=startup, empty_task_s=empty)
     else:
         from rotorcosim.cosim.sweep.ship import open_client
         from rotorcosim.optimization.distributed import ClusterMap
@@ -97,34 +115,40 @@ def _run(mode: str, k: int, workers: int) -> dict:
     return _result(_spawn(mode, k, workers), mode)
 
 
-def _case(k: int, workers: int, repeat: int, ceiling: bool) -> dict:
-    serial, spread = [], []
+def _case(k: int, workers: int, repeat: int, ceiling: bool, back_ends: list[str]) -> dict:
+    modes = ["serial", *back_ends]
+    runs: dict[str, list[dict]] = {m: [] for m in modes}
     for i in range(repeat):
-        order = ("serial", "spread") if i % 2 == 0 else ("spread", "serial")
-        for mode in order:
-            (serial if mode == "serial" else spread).append(_run(mode, k, workers))
+        for mode in modes[i % len(modes):] + modes[:i % len(modes)]:
+            runs[mode].append(_run(mode, k, workers))
+    serial = runs["serial"]
     s_wall = statistics.median(r["wall_s"] for r in serial)
-    w_wall = statistics.median(r["wall_s"] for r in spread)
     first = serial[0]["first_pass"]
     bounds = [r["wall_s"] / (r["wall_s"] - sum(r["solves_s"][:first])
                              + sum(r["solves_s"][:first]) / workers) for r in serial]
     row = {"phase_starts": k, "first_pass_starts": first,
            "exchange_solves": serial[0]["exchange_solves"], "angles": serial[0]["angles"],
-           "serial_s": [r["wall_s"] for r in serial], "spread_s": [r["wall_s"] for r in spread],
-           "serial_median_s": s_wall, "spread_median_s": w_wall, "speedup": s_wall / w_wall,
+           "serial_s": [r["wall_s"] for r in serial], "serial_median_s": s_wall,
            "speedup_bound": statistics.median(bounds),
            "serial_remainder_s": statistics.median(r["wall_s"] - sum(r["solves_s"][:first])
                                                    for r in serial),
            "solve_median_serial_s": statistics.median(
                v for r in serial for v in r["solves_s"][:first]),
-           "solve_median_spread_s": statistics.median(
-               v for r in spread for v in r["solves_s"][:first]),
-           "identical_optimum": all(r["optimum"] == serial[0]["optimum"]
-                                    and r["effort"] == serial[0]["effort"]
-                                    for r in serial + spread),
-           "worker_startup_s": statistics.median(r["startup_s"] for r in spread),
-           "empty_task_ms": 1e3 * statistics.median(r["empty_task_s"] for r in spread),
-           "load_after": [r["load_after"] for r in serial + spread]}
+           "back_ends": {}}
+    for mode in back_ends:
+        spread = runs[mode]
+        w_wall = statistics.median(r["wall_s"] for r in spread)
+        row["back_ends"][mode] = {
+            "spread_s": [r["wall_s"] for r in spread], "spread_median_s": w_wall,
+            "speedup": s_wall / w_wall,
+            "solve_median_spread_s": statistics.median(
+                v for r in spread for v in r["solves_s"][:first]),
+            "identical_optimum": all(r["optimum"] == serial[0]["optimum"]
+                                     and r["effort"] == serial[0]["effort"]
+                                     for r in serial + spread),
+            "worker_startup_s": statistics.median(r["startup_s"] for r in spread),
+            "empty_task_ms": 1e3 * statistics.median(r["empty_task_s"] for r in spread)}
+    row["load_after"] = [r["load_after"] for m in modes for r in runs[m]]
     if ceiling:
         a, b = _spawn("serial", k, workers), _spawn("serial", k, workers)
         pair = [_result(a, "serial"), _result(b, "serial")]
@@ -139,6 +163,8 @@ def main() -> int:
                     help="ActuationOptions.phase_starts to time (default 6,12: 18 and 72 starts)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--back-ends", default="pool", metavar="B,B",
+                    help="pool (--workers), dask (--scheduler) or both (default: pool)")
     ap.add_argument("--ceiling", action="store_true",
                     help="also run two serial children at once (the machine's ceiling)")
     ap.add_argument("--out", default="runs/bench_multistart")
@@ -152,21 +178,25 @@ def main() -> int:
     except ValueError:
         raise SystemExit(f"--phase-starts: expected integers separated by commas, found "
                          f"{args.phase_starts!r}") from None
+    back_ends = args.back_ends.split(",")
+    if not back_ends or any(b not in ("pool", "dask") for b in back_ends):
+        raise SystemExit(f"--back-ends: expected pool, dask or both, found {args.back_ends!r}")
     print(f"load average before: {os.getloadavg()}; {os.cpu_count()} cores; "
           f"{args.workers} workers; medians of {args.repeat}")
     rows = []
     for k in ks:
-        row = _case(k, args.workers, args.repeat, args.ceiling)
+        row = _case(k, args.workers, args.repeat, args.ceiling, back_ends)
         rows.append(row)
         extra = (f"; two serial at once x{row['pair_throughput']:.2f} throughput"
                  if "pair_throughput" in row else "")
         print(f"phase_starts {k:2d} ({row['first_pass_starts']} starts + "
-              f"{row['exchange_solves']} exchange solves): serial {row['serial_median_s']:.2f} s, "
-              f"spread {row['spread_median_s']:.2f} s -> x{row['speedup']:.2f} "
+              f"{row['exchange_solves']} exchange solves): serial {row['serial_median_s']:.2f} s "
               f"(bound x{row['speedup_bound']:.2f}; remainder {row['serial_remainder_s']:.2f} s; "
-              f"median solve {row['solve_median_serial_s']:.3f} s serial, "
-              f"{row['solve_median_spread_s']:.3f} s spread; identical optimum "
-              f"{row['identical_optimum']}){extra}")
+              f"median solve {row['solve_median_serial_s']:.3f} s){extra}")
+        for mode, b in row["back_ends"].items():
+            print(f"    {mode}: {b['spread_median_s']:.2f} s -> x{b['speedup']:.2f} (median solve "
+                  f"{b['solve_median_spread_s']:.3f} s; identical optimum "
+                  f"{b['identical_optimum']}; start-up {b['worker_startup_s']:.2f} s)")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "bench_multistart.json").write_text(json.dumps({"cases": rows}, indent=2) + "\n")

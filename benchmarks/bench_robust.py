@@ -9,8 +9,8 @@ Command::
 Writes the builtin Fig. 9 scenario with an ``[optimization.uncertainty]`` table
 (AMB ``pole_model`` in {independent, coupled, horseshoe} x TDB contact stiffness
 x {0.5, 1, 2}: 9 variants) into ``--out`` and runs ``rotorcosim optimize
-trapped-mode --robust`` on it with ``--workers`` local Dask worker processes
-(the nominal optimum, the robust optimum over the 9 models, the verification
+trapped-mode --robust`` on it with ``--workers`` local worker processes (a
+process pool for the solves, a local Dask cluster for the sweep; the nominal optimum, the robust optimum over the 9 models, the verification
 sweep: 9 x amplitudes x phases co-simulations). Prints the wall and CPU time of
 the command and of its parts, the load average before and after, the robust
 actuation and, per variant, recovery, last contact, amplitude margin and phase

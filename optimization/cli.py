@@ -24,6 +24,7 @@ import json
 import math
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -135,8 +136,10 @@ def trapped_mode_report(scenario="fig9", *, actuators: str = "tdb",
 
     Returns the content of ``optimization.json``; with ``out_dir`` also writes
     ``optimized.toml`` there. ``progress``: a callable taking one line per stage.
-    ``client``: a ``distributed.Client`` whose workers solve the multi-start and
-    run the verification (:mod:`.distributed`); ``None``: all here.
+    ``client``: a :class:`~.distributed.LocalPool` or a ``distributed.Client``
+    whose workers solve the multi-start and run the verification
+    (:mod:`.distributed`); ``None``: all here. The robust sweeps of a pool run
+    on a local cluster of as many workers.
     ``robust``: :class:`~.robust_verify.RobustSettings` to add the robust
     actuation over the scenario's ``[optimization.uncertainty]`` variants and
     its co-simulated margins (``robustness``; ``robust.toml`` in ``out_dir``).
@@ -164,13 +167,8 @@ def trapped_mode_report(scenario="fig9", *, actuators: str = "tdb",
     bounce_modes = [{"name": o.name, "trapped": o.trapped,
                      "largest_multiplier": float(max(abs(o.multipliers))),
                      "phase_lag_deg": o.phase_lag_deg} for o in bounce.orbits]
-    starts_map = run = None
-    if client is not None:
-        from .distributed import ClusterMap, ClusterRunner
-
-        starts_map, run = ClusterMap(client), ClusterRunner(client)
-    say(f"least-effort actuation ({actuators}): IPOPT multi-start"
-        + (f" on {len(client.nthreads())} Dask worker(s)" if client is not None else ""))
+    starts_map, run, where = _spread(client)
+    say(f"least-effort actuation ({actuators}): IPOPT multi-start{where}")
     opt = optimize_actuation(ap, actuators=actuators, starts_map=starts_map)
     a = opt.assessment
     say(f"optimum: whirl {opt.actuation.whirl_amplitude:.4g} m at "
@@ -214,10 +212,25 @@ def trapped_mode_report(scenario="fig9", *, actuators: str = "tdb",
         v = verify_actuation(opt.actuation, roles, run=run)
         report["verification"] = {**v.as_dict(), "scenario_file": "optimized.toml"}
     if robust is not None:
+        from .distributed import LocalPool
+
+        if isinstance(client, LocalPool):           # its sweeps: a local cluster of its size
+            robust, client = replace(robust, sweep_workers=client.workers), None
         _robust(report, roles, actuators, robust, amb_model=amb_model, limits=limits,
                 out_dir=out_dir, verify=verify, client=client, starts_map=starts_map, say=say)
     report["wall_time_s"] = time.perf_counter() - t0
     return report
+
+
+def _spread(client):
+    """``(starts_map, run, where)`` of a :class:`~.distributed.LocalPool`, a client or None."""
+    if client is None:
+        return None, None, ""
+    from .distributed import ClusterMap, ClusterRunner, LocalPool
+
+    if isinstance(client, LocalPool):
+        return client, client.run, f" on {client.workers} local worker process(es)"
+    return ClusterMap(client), ClusterRunner(client), f" on {len(client.nthreads())} Dask worker(s)"
 
 
 def _robust(report, roles, actuators, settings, *, out_dir, **kw) -> None:
@@ -330,8 +343,8 @@ def add_optimize_parser(subparsers) -> Any:
                    default="describing-function", help="AMB model of the formulation")
     where = t.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, default=None, metavar="N",
-                       help="solve the starts and run the verification on a local Dask "
-                            "cluster of N worker processes (default: all in this process)")
+                       help="solve the starts and run the verification on N worker processes "
+                            "of this machine (default: all in this process)")
     where.add_argument("--scheduler", default=None, metavar="ADDRESS",
                        help="... on the workers of this Dask scheduler (tcp://host:port); "
                             "they need rotorcosim installed, nothing else shared")
@@ -477,7 +490,7 @@ def _robust_settings(args):
 
 
 def _trapped_mode(args, scn, **kw) -> dict[str, Any]:
-    """``trapped_mode_report`` here, or with a client of ``--workers`` / ``--scheduler``."""
+    """``trapped_mode_report`` here, on a pool of ``--workers`` or with ``--scheduler``."""
     from ..models.component import ComponentError
 
     kw.update(actuators=args.actuators, amb_model=args.amb_model,
@@ -485,15 +498,18 @@ def _trapped_mode(args, scn, **kw) -> dict[str, Any]:
     workers, address = getattr(args, "workers", None), getattr(args, "scheduler", None)
     if workers is None and address is None:
         return trapped_mode_report(scn, **kw)
-    if workers is not None and workers < 1:
-        raise ComponentError(f"--workers: expected an integer >= 1, found {workers}")
+    if workers is not None:
+        from .distributed import LocalPool
+
+        with LocalPool(workers) as pool:
+            return trapped_mode_report(scn, client=pool, **kw)
     from contextlib import ExitStack
 
     from ..cosim.sweep.ship import open_client
 
     stack = ExitStack()
     try:
-        client, _local = stack.enter_context(open_client(address, workers))
+        client, _local = stack.enter_context(open_client(address))
     except OSError as exc:
         raise ComponentError(f"--scheduler {address}: expected a reachable Dask scheduler, "
                              f"found none ({exc})") from None

@@ -1,6 +1,13 @@
-"""The optimizer's solves and co-simulations on Dask workers that share only the scheduler.
+"""The optimizer's solves and co-simulations on worker processes: local, or a Dask cluster.
 
-Two strategies plug into the serial code, which stays the default:
+Two back-ends plug into the serial code, which stays the default. On this
+machine (``--workers N``), :class:`LocalPool` is a plain pool of worker
+processes: it is both a ``starts_map`` and (:meth:`LocalPool.run`) a ``run``.
+It costs the solves nothing: a Dask worker runs its tasks beside an event loop,
+heartbeats and the deserialization of each task, which took 12-22 % of the
+solving time of the multi-start on 2 cores (docs/optimization.md). On the
+workers of a Dask scheduler (``--scheduler``), which share nothing with the
+client but the scheduler, two strategies do the same:
 
 * :class:`ClusterMap` is a ``starts_map`` of
   :func:`~rotorcosim.optimization.actuation.optimize_actuation`: the
@@ -23,13 +30,16 @@ Example
 
 from __future__ import annotations
 
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from typing import Any, Callable, Iterable, Mapping
 
 from ..cosim.sweep.points import ShippedResolver, localize, ship_scenario_fmus
 from ..cosim.sweep.ship import FileRef, Shipment, run_on_cluster
 
-__all__ = ["ClusterMap", "ClusterRunner", "RunTask", "run_task"]
+__all__ = ["ClusterMap", "ClusterRunner", "LocalPool", "RunTask", "run_task"]
 
 
 class ClusterMap:
@@ -100,3 +110,60 @@ class ClusterRunner:
                 raise error
             return result
         raise RuntimeError("verification co-simulation: expected one result, found none")
+
+
+def _ready() -> None:
+    """Worker initializer: import the solver's modules before the first task arrives."""
+    from . import actuation, verify  # noqa: F401
+
+
+class LocalPool:
+    """``workers`` processes of this machine for the optimizer (a ``with`` block).
+
+    ``pool(fn, args)`` is a ``starts_map`` (results in the order of ``args``);
+    ``pool.run(scenario)`` co-simulates a parsed scenario in a worker and returns
+    its ``Results``. The workers are forked from a server process
+    (``forkserver``: this process's threads and state are not inherited) and
+    start at once, so they import the solver while this process sets the
+    problem up. A task that raises raises here; a worker that dies ends the
+    pool with a :class:`~rotorcosim.models.component.ComponentError` naming
+    ``--workers``.
+    """
+
+    def __init__(self, workers: int):
+        from ..models.component import ComponentError
+
+        if not (isinstance(workers, int) and workers >= 1):
+            raise ComponentError(f"--workers: expected an integer >= 1, found {workers!r}")
+        self.workers = workers
+        ctx = multiprocessing.get_context("forkserver")
+        self._pool = ProcessPoolExecutor(workers, mp_context=ctx, initializer=_ready)
+        for _ in range(workers):           # the pool starts a process per waiting task
+            self._pool.submit(int)
+
+    def __call__(self, fn: Callable[[Any], Any], args: Iterable[Any]) -> list:
+        return self._result(lambda: list(self._pool.map(fn, args)))
+
+    def run(self, scn):
+        """``run_scenario(scn)`` (:mod:`.verify`) in a worker."""
+        from .verify import run_scenario
+
+        return self._result(lambda: self._pool.submit(run_scenario, scn).result())
+
+    def _result(self, wait):
+        from ..models.component import ComponentError
+
+        try:
+            return wait()
+        except BrokenProcessPool as exc:
+            raise ComponentError(f"--workers {self.workers}: a worker process ended before "
+                                 f"its task was done ({exc})") from None
+
+    def close(self) -> None:
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+    def __enter__(self) -> "LocalPool":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
