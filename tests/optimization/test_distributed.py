@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from rotorcosim.cosim.sweep.ship import open_client
-from rotorcosim.optimization.actuation import ActuationOptions, optimize_actuation
 from rotorcosim.models.component import ComponentError
+from rotorcosim.optimization.actuation import ActuationOptions, optimize_actuation
 from rotorcosim.optimization.distributed import ClusterMap, ClusterRunner, LocalPool
 from rotorcosim.optimization.verify import (Actuation, fig9_actuation_problem,
                                             verify_actuation)
@@ -86,9 +86,9 @@ def _divide(x):
 
 
 def test_a_pool_worker_that_dies_is_reported_with_the_option():
-    with LocalPool(2) as p:
-        with pytest.raises(ComponentError, match=r"--workers 2: a worker process ended"):
-            p(_die, [0.0, 0.5])
+    with LocalPool(2) as p, pytest.raises(ComponentError,
+                                          match=r"--workers 2: a worker process ended"):
+        p(_die, [0.0, 0.5])
 
 
 def _die(delay):
