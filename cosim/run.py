@@ -252,7 +252,8 @@ def run_scenario(scenario: str | Path | Scenario, *, out_dir: str | Path,
     plots:
         Write the figures the scenario's ``[plots]`` table asks for (drawn in a
         second process started with the run, :mod:`.figure_worker`; complete
-        when this returns).
+        when this returns) and let the summary hook write its own; ``False``:
+        no figure (the hook is called without ``out_dir``).
     fmu_resolver:
         How ``builtin:NAME`` components are made (default: build the FMU from
         ``rotorcosim.models.registry``); see
@@ -433,7 +434,7 @@ def _write_files(scn: Scenario, rf: RunFolder, results: Results, streamed, hook,
         if plotting and len(rows) > 1:  # drawn while the summary is computed
             worker.submit("run_figures_of", results=rows, spec=scn.plots, out_dir=out)
         if hook is not None:
-            figures = _run_hook(scn, hook, rows, out, summary, final=rf.target)
+            figures = _run_hook(scn, hook, rows, out, summary, final=rf.target, plots=plots)
         if plotting:
             if len(rows) > 1 and scn.plots.force is not None:
                 worker.submit("spectrum_figures_of", results=rows, spec=scn.plots, out_dir=out,
@@ -486,11 +487,12 @@ def _relocated(value: Any, tmp: Path, final: Path) -> Any:
 
 
 def _run_hook(scn: Scenario, hook, results: Results, out: Path,
-              summary: dict[str, Any], *, final: Path) -> dict[str, Any]:
+              summary: dict[str, Any], *, final: Path, plots: bool = True) -> dict[str, Any]:
     """The scenario's own figures, merged at the top level of ``summary``.
 
-    A hook that writes files gets the temporary run folder as ``out_dir``; the
-    paths it returns are made to point into the final run folder ``final``.
+    A hook that writes files gets the temporary run folder as ``out_dir``
+    (unless ``plots`` is false); the paths it returns are made to point into
+    the final run folder ``final``.
     """
     options = dict(scn.summary.options)
     if scn.model_text is not None:
@@ -498,7 +500,7 @@ def _run_hook(scn: Scenario, hook, results: Results, out: Path,
         # they were exported from
         results = copy.copy(results)
         results.metadata = {**results.metadata, "scenario_text": scn.model_text}
-    if "out_dir" in inspect.signature(hook).parameters:
+    if plots and "out_dir" in inspect.signature(hook).parameters:
         options.setdefault("out_dir", str(out))  # a hook that writes its own figures
     try:
         figures = _relocated(dict(hook(results, **options)), out, final)

@@ -214,6 +214,9 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
                    help="integration of --reference: cvodes (variable-step BDF, default) or fmu "
                         "(the composed model as one RK4 FMU at the scenario's step)")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--no-plots", action="store_true",
+                   help="no figures (neither the [plots] table's nor the summary hook's): "
+                        "results.csv, results.h5 and summary.json only")
     r.add_argument("--step", type=float, default=None, metavar="SECONDS",
                    help="communication step (replaces the scenario's; required for an SSP "
                         "system that does not carry one)")

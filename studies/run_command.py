@@ -56,13 +56,13 @@ def _with_step(scn: Scenario, step: float) -> Scenario:
 
 
 def main_run(args) -> int:
-    """``rotorcosim run [SCENARIO] [--out DIR] [--force] [--reference [--reference-method M]] [--step H] [-q]``.
+    """``rotorcosim run [SCENARIO] [--out DIR] [--force] [--reference [--reference-method M]] [--step H] [--no-plots] [-q]``.
 
     ``SCENARIO`` defaults to the builtin ``fig9`` scenario (``jeffcott`` where
     that is not installed); ``--out`` defaults to :func:`default_out_dir`;
     ``--step`` replaces the communication step (for an SSP system without one,
     it gives it); ``--engine compiled|python`` overrides the scenario's
-    ``[experiment] engine``. Exit code 0: complete; 1: the run stopped early
+    ``[experiment] engine``; ``--no-plots`` writes no figure. Exit code 0: complete; 1: the run stopped early
     (partial results written); 2: invalid scenario, FMU or output folder
     (nothing written); 130 / 143: interrupted by SIGINT / SIGTERM.
     """
@@ -83,7 +83,8 @@ def main_run(args) -> int:
             result = run_scenario(scn, out_dir=out, reference=reference, quiet=quiet,
                                   engine=getattr(args, "engine", None),
                                   reference_method=getattr(args, "reference_method", "cvodes"),
-                                  force=bool(getattr(args, "force", False)))
+                                  force=bool(getattr(args, "force", False)),
+                                  plots=not getattr(args, "no_plots", False))
         except (ScenarioError, RunFolderError) as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2

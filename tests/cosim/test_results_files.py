@@ -240,6 +240,35 @@ def test_scenario_plots_are_written(tmp_path):
         assert r.files[key].exists(), key
 
 
+def test_no_plots_writes_no_figure_and_keeps_the_hooks_numbers(tmp_path):
+    text = (SCENARIO + '\n[plots]\norbit = ["src.y", "sink.y"]\nforce = "sink.y"\n'
+            + '\n[summary]\nfunction = "tests_plotting_hook:summarize"\n')
+    (tmp_path / "tests_plotting_hook.py").write_text(textwrap.dedent("""
+        from pathlib import Path
+
+        def summarize(results, out_dir=None):
+            out = {"final_sink": float(results["sink.y"][-1])}
+            if out_dir is not None:
+                (Path(out_dir) / "hook.png").write_bytes(b"not a figure")
+                out["plots"] = {"hook": str(Path(out_dir) / "hook.png")}
+            return out
+    """))
+    path = tmp_path / "scenario.toml"
+    path.write_text(text)
+    sys.path.insert(0, str(tmp_path))
+    try:
+        r = run_scenario(path, out_dir=tmp_path / "out", quiet=True,
+                         fmu_resolver=resolver_factory(None), plots=False)
+        drawn = run_scenario(path, out_dir=tmp_path / "drawn", quiet=True,
+                             fmu_resolver=resolver_factory(None))
+    finally:
+        sys.path.remove(str(tmp_path))
+    assert sorted(os.listdir(tmp_path / "out")) == ["results.csv", "results.h5", "summary.json"]
+    assert r.summary["final_sink"] == pytest.approx(0.9) and "plots" not in r.summary
+    assert {"orbit.png", "contact_force.png", "hook.png"} <= set(os.listdir(tmp_path / "drawn"))
+    assert drawn.summary["final_sink"] == r.summary["final_sink"]
+
+
 def test_progress_line_and_quiet_when_not_a_tty():
     assert format_line(0.3, 0.3, elapsed=1.0).startswith("100.0%")
     assert "ETA --" in format_line(0.0, 0.3, elapsed=0.0)

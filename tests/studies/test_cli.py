@@ -66,3 +66,9 @@ def test_builtin_scenario_names_accept_hyphens():
     from rotorcosim.cosim.loading import load_scenario
 
     assert load_scenario("thermal-spiral").name == "thermal_spiral"
+
+
+def test_run_with_no_plots_writes_the_results_only(tmp_path, capsys):
+    assert main(["run", "jeffcott", "--out", str(tmp_path / "run"), "-q", "--no-plots"]) == 0
+    assert sorted(p.name for p in (tmp_path / "run").iterdir()) == \
+        ["results.csv", "results.h5", "summary.json"]
