@@ -24,7 +24,8 @@ in turn (the order rotating); the table
 gives medians, the speed-up of the medians, and Amdahl's bound: the serial
 time over its serial remainder plus its first-pass solves split over the
 workers (the remainder is everything but those solves: the bounce threshold
-grid, which is spread too, the exchange passes and the final assessment).
+grid and the starts' initial points, which are spread too, so a spread run
+can beat the bound, the exchange passes and the final assessment).
 Every spread optimum is compared bit for bit with the serial one.
 
 Command::
