@@ -23,9 +23,9 @@ Each case runs ``--repeat`` times, serial and the back-ends of ``--back-ends``
 in turn (the order rotating); the table
 gives medians, the speed-up of the medians, and Amdahl's bound: the serial
 time over its serial remainder plus its first-pass solves split over the
-workers (the remainder is everything but those solves: the bounce threshold
-grid and the starts' initial points, which are spread too, so a spread run
-can beat the bound, the exchange passes and the final assessment).
+workers. The remainder is everything but those solves: the exchange passes,
+the final assessment, and the bounce threshold grid and the starts' initial
+points, which are spread too (so a spread run can beat the bound).
 Every spread optimum is compared bit for bit with the serial one.
 
 Command::
