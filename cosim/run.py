@@ -222,7 +222,7 @@ def run_scenario(scenario: str | Path | Scenario, *, out_dir: str | Path,
                  fmu_resolver: Callable[..., Path | Slave] | None = None,
                  engine: Engine | None = None,
                  reference_method: Literal["cvodes", "fmu"] = "cvodes",
-                 force: bool = False) -> RunResult:
+                 force: bool = False, figure_worker: FigureWorker | None = None) -> RunResult:
     """Run a scenario file (or builtin scenario name) and write its run folder.
 
     Parameters
@@ -254,6 +254,10 @@ def run_scenario(scenario: str | Path | Scenario, *, out_dir: str | Path,
         second process started with the run, :mod:`.figure_worker`; complete
         when this returns) and let the summary hook write its own; ``False``:
         no figure (the hook is called without ``out_dir``).
+    figure_worker:
+        A :class:`~.figure_worker.FigureWorker` started earlier (the command
+        line forks it before its own imports), to draw the figures in; ended
+        when this returns. ``None``: one is started here.
     fmu_resolver:
         How ``builtin:NAME`` components are made (default: build the FMU from
         ``rotorcosim.models.registry``); see
@@ -303,7 +307,11 @@ def run_scenario(scenario: str | Path | Scenario, *, out_dir: str | Path,
     hook = _summary_hook(scn)
     target = Path(out_dir)
     # matplotlib is imported in a second process while this one runs the co-simulation
-    with FigureWorker(enabled=plots and scn.plots is not None) as worker, \
+    worker = (figure_worker if figure_worker is not None
+              else FigureWorker(enabled=plots and scn.plots is not None))
+    if not (plots and scn.plots is not None):
+        worker.abort()                      # an early figure process this run does not need
+    with worker, \
             RunFolder(target, force=force) as rf:
         try:
             results, streamed = _simulate(scn, rf, reference=reference, quiet=quiet,

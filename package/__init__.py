@@ -9,9 +9,16 @@ optimization  trapped-mode analysis, thermal-bend stability, actuation optimizat
 studies       the paper's studies, builtin scenarios and the ``rotorcosim`` command line
 """
 
-from importlib.metadata import PackageNotFoundError, version as _version
 
-try:
-    __version__ = _version("rotorcosim")
-except PackageNotFoundError:  # pragma: no cover - running from an uninstalled tree
-    __version__ = "0+unknown"
+def __getattr__(name: str):
+    """``__version__``, looked up when first asked for (importlib.metadata costs 50-80 ms)."""
+    if name != "__version__":
+        raise AttributeError(f"module 'rotorcosim' has no attribute {name!r}")
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        value = version("rotorcosim")
+    except PackageNotFoundError:  # pragma: no cover - running from an uninstalled tree
+        value = "0+unknown"
+    globals()["__version__"] = value
+    return value

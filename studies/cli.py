@@ -245,14 +245,39 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     return p
 
 
+def _figure_worker(command: str | None, words: list[str]):
+    """For ``rotorcosim run`` with figures: the figure process, forked before the imports.
+
+    It imports matplotlib while this process imports the engine and runs
+    (:mod:`~rotorcosim.cosim.figure_worker`); ``None`` for any other command.
+    """
+    if command != "run" or any(w in ("--no-plots", "-h", "--help") for w in words):
+        return None
+    from ..cosim.figure_worker import FigureWorker
+
+    return FigureWorker()
+
+
 def main(argv: list[str] | None = None) -> int:
     pin_blas_threads()
     words = sys.argv[1:] if argv is None else argv
-    parser = build_parser(next((w for w in words if not w.startswith("-")), None))
+    command = next((w for w in words if not w.startswith("-")), None)
+    worker = _figure_worker(command, words)
+    try:
+        return _main(argv, command, worker)
+    finally:
+        if worker is not None:
+            worker.abort()
+
+
+def _main(argv, command, worker) -> int:
+    parser = build_parser(command)
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    if worker is not None:
+        args.figure_worker = worker
     try:
         return args.func(args)
     except KeyboardInterrupt:

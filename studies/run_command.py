@@ -84,7 +84,8 @@ def main_run(args) -> int:
                                   engine=getattr(args, "engine", None),
                                   reference_method=getattr(args, "reference_method", "cvodes"),
                                   force=bool(getattr(args, "force", False)),
-                                  plots=not getattr(args, "no_plots", False))
+                                  plots=not getattr(args, "no_plots", False),
+                                  figure_worker=getattr(args, "figure_worker", None))
         except (ScenarioError, RunFolderError) as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2

@@ -72,3 +72,30 @@ def test_run_with_no_plots_writes_the_results_only(tmp_path, capsys):
     assert main(["run", "jeffcott", "--out", str(tmp_path / "run"), "-q", "--no-plots"]) == 0
     assert sorted(p.name for p in (tmp_path / "run").iterdir()) == \
         ["results.csv", "results.h5", "summary.json"]
+
+
+def test_run_forks_its_figure_process_before_the_engine_is_imported():
+    code = ("import sys; from rotorcosim.studies.cli import _figure_worker; "
+            "w = _figure_worker('run', ['run', 'fig9']); "
+            "print(w.forked, 'rotorcosim.cosim.run' in sys.modules, 'numpy' in sys.modules); "
+            "w.abort(); "
+            "print(_figure_worker('run', ['run', '--no-plots']), _figure_worker('sweep', []))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split("\n")[:2] == ["True False False", "None None"]
+
+
+def test_run_of_a_scenario_without_plots_draws_nothing(tmp_path):
+    # jeffcott has a [plots] table; the same system without it draws nothing
+    from rotorcosim.cosim.loading import load_scenario
+
+    text = load_scenario("jeffcott").text
+    head, _sep, tail = text.partition("[plots]")
+    assert _sep, "jeffcott.toml: expected a [plots] table"
+    rest = tail.split("\n[", 1)
+    path = tmp_path / "bare.toml"
+    path.write_text(head + ("[" + rest[1] if len(rest) > 1 else ""))
+    out = run("run", str(path), "--out", str(tmp_path / "run"), "-q")
+    assert out.returncode == 0, out.stderr
+    assert not list((tmp_path / "run").glob("*.png"))
