@@ -212,9 +212,7 @@ def trapped_mode_report(scenario="fig9", *, actuators: str = "tdb",
         v = verify_actuation(opt.actuation, roles, run=run)
         report["verification"] = {**v.as_dict(), "scenario_file": "optimized.toml"}
     if robust is not None:
-        from .distributed import LocalPool
-
-        if isinstance(client, LocalPool):           # its sweeps: a local cluster of its size
+        if client is not None and _is_pool(client):   # sweeps: a local cluster as big
             robust, client = replace(robust, sweep_workers=client.workers), None
         _robust(report, roles, actuators, robust, amb_model=amb_model, limits=limits,
                 out_dir=out_dir, verify=verify, client=client, starts_map=starts_map, say=say)
@@ -222,15 +220,23 @@ def trapped_mode_report(scenario="fig9", *, actuators: str = "tdb",
     return report
 
 
+def _is_pool(client) -> bool:
+    """Whether ``client`` is a :class:`~.distributed.LocalPool` (not a Dask client)."""
+    from .distributed import LocalPool
+
+    return isinstance(client, LocalPool)
+
+
 def _spread(client):
     """``(starts_map, run, where)`` of a :class:`~.distributed.LocalPool`, a client or None."""
     if client is None:
         return None, None, ""
-    from .distributed import ClusterMap, ClusterRunner, LocalPool
+    from .distributed import ClusterMap, ClusterRunner
 
-    if isinstance(client, LocalPool):
+    if _is_pool(client):
         return client, client.run, f" on {client.workers} local worker process(es)"
-    return ClusterMap(client), ClusterRunner(client), f" on {len(client.nthreads())} Dask worker(s)"
+    return (ClusterMap(client), ClusterRunner(client),
+            f" on {len(client.nthreads())} Dask worker(s)")
 
 
 def _robust(report, roles, actuators, settings, *, out_dir, **kw) -> None:

@@ -3,9 +3,9 @@
 Two back-ends plug into the serial code, which stays the default. On this
 machine (``--workers N``), :class:`LocalPool` is a plain pool of worker
 processes: it is both a ``starts_map`` and (:meth:`LocalPool.run`) a ``run``.
-It costs the solves nothing: a Dask worker runs its tasks beside an event loop,
-heartbeats and the deserialization of each task, which made the multi-start
-9-27 % slower on 2 cores than on the pool (docs/optimization.md). On the
+Its workers do nothing but solve, while a Dask worker runs its tasks beside an
+event loop, heartbeats and the deserialization of each task, which made the
+multi-start 9-27 % slower on 2 cores than on the pool (docs/optimization.md). On the
 workers of a Dask scheduler (``--scheduler``), which share nothing with the
 client but the scheduler, two strategies do the same:
 

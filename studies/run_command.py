@@ -62,9 +62,10 @@ def main_run(args) -> int:
     that is not installed); ``--out`` defaults to :func:`default_out_dir`;
     ``--step`` replaces the communication step (for an SSP system without one,
     it gives it); ``--engine compiled|python`` overrides the scenario's
-    ``[experiment] engine``; ``--no-plots`` writes no figure. Exit code 0: complete; 1: the run stopped early
-    (partial results written); 2: invalid scenario, FMU or output folder
-    (nothing written); 130 / 143: interrupted by SIGINT / SIGTERM.
+    ``[experiment] engine``; ``--no-plots`` writes no figure. Exit code 0:
+    complete; 1: the run stopped early (partial results written); 2: invalid
+    scenario, FMU or output folder (nothing written); 130 / 143: interrupted by
+    SIGINT / SIGTERM.
     """
     name = getattr(args, "scenario", None)
     if name is None:
