@@ -41,7 +41,9 @@ rounded quotient as long as ``t0 + k * dt <= 2**53`` ticks (about 104 days at
 :func:`master_program` translates the plan of a set-up fixed-step master
 algorithm (:class:`~rotorcosim.cosim.master.algorithms.Jacobi`,
 :class:`~rotorcosim.cosim.master.algorithms.GaussSeidel`, with zero-order hold or
-linear extrapolation) into a program with the very same FMI calls -- the
+linear extrapolation) into a program with the very same FMI calls, but for
+an ``fmi2GetReal`` whose values nothing reads before the same call is made
+again (:func:`~rotorcosim.cosim.engine.program.without_dead_reads`) -- the
 master's ``engine="compiled"``. It is the only planner: the port graph, the
 feedthrough order and the algebraic-loop check are those of the
 :class:`~rotorcosim.cosim.system.System` and the algorithm, so any FMI 2.0

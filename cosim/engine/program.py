@@ -399,13 +399,50 @@ class ProgramBuilder:
         return Program(
             slot_names=tuple(self._names), handles=tuple(self._handles),
             n_values=self._n_values, vrs=tuple(self._vrs), init_ops=tuple(self._init),
-            phases=tuple(tuple(p) for p in self._sections["step"]),
+            phases=tuple(without_dead_reads(p) for p in self._sections["step"]),
             observers=tuple(o for o, _ in self._observers),
             observer_index=tuple(i for _, i in self._observers),
             names=dict(self._labels), start_ticks=self.start_ticks, step_ticks=self.step_ticks,
             ticks_per_second=self.ticks_per_second,
             refresh_phases=tuple(tuple(p) for p in refresh) if any(refresh) else None,
             record_phases=tuple(tuple(p) for p in record) if any(record) else None)
+
+
+def _copy_reads(c: Copy) -> tuple[int, ...]:
+    """The pool indices a copy reads (all but its destination)."""
+    return _copy_indices(c)[1:]
+
+
+def _reads(op: OpSpec, part: str) -> set[int]:
+    """Pool indices ``op`` reads: in its ``pre`` copies, its FMI call or its ``post`` copies."""
+    if part == "call":
+        return set(range(op.val, op.val + op.n)) if op.kind in (OP_SET, OP_SET_DER) else set()
+    return {i for c in (op.pre if part == "pre" else op.post) for i in _copy_reads(c)}
+
+
+def without_dead_reads(ops: Sequence[OpSpec]) -> tuple[OpSpec, ...]:
+    """``ops`` with each fmi2GetReal whose values nothing reads before the same call is
+    made again left out (its ``pre`` copies kept, as a copy operation).
+
+    A component with direct feedthrough is read once after the step and again
+    after its inputs are set; when nothing in between uses the first read (as
+    in Jacobi: its outputs feed the others only after the second), the first
+    call only costs time. The values every later operation sees are the same.
+    """
+    out = list(ops)
+    for a, g in enumerate(ops):
+        if g.kind != OP_GET or g.post:
+            continue
+        written = set(range(g.val, g.val + g.n))
+        for o in ops[a + 1:]:
+            if written & _reads(o, "pre"):
+                break
+            if (o.kind == OP_GET and (o.slot, o.vr, o.n, o.val) == (g.slot, g.vr, g.n, g.val)):
+                out[a] = OpSpec(OP_COPY, g.slot, pre=g.pre, tick_offset=g.tick_offset)
+                break
+            if written & (_reads(o, "call") | _reads(o, "post")):
+                break
+    return tuple(out)
 
 
 class _Emitter:

@@ -19,6 +19,8 @@ import numpy as np
 import pytest
 
 from rotorcosim.cosim.engine import fastpath as fp
+from rotorcosim.cosim.engine.build import OP_COPY, OP_GET, OP_SET
+from rotorcosim.cosim.engine.program import without_dead_reads
 from rotorcosim.cosim.master.algorithms import GaussSeidel, Jacobi
 from rotorcosim.cosim.master.ticks import to_ticks
 from rotorcosim.cosim.scenario import ScenarioError
@@ -371,6 +373,47 @@ def test_feedthrough_resolved_in_dataflow_order(engine):
     assert log[-5][2] == (10, 12) and log[-2][2] == (12,)
     assert log[-1][2] == ((0, a.x + a.u[0]), (1, a.x))
     assert loop.value("a.z") == a.x + a.u[0]
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_a_read_nothing_uses_before_it_is_made_again_is_left_out(engine):
+    log = []
+    a, b = MockFmi("a", log), MockFmi("b", log)
+    # only a.z is read, and it depends on a.u0: read after the step and again once a.u0 is set
+    prog = program([a, b], [("b.y", "a.u0"), ("a.z", "b.u0")], mode="jacobi", record=["a.z"])
+    loop = fp.make_loop(prog, engine=engine)
+    loop.refresh()
+    loop.run(n_steps=3)
+    # the Python master reads a.z twice a point; the program only after a.u0 is set
+    assert [e[:2] for e in log[-6:]] == [("a", "step"), ("b", "step"), ("b", "get"),
+                                         ("a", "set"), ("a", "get"), ("b", "set")]
+    assert log[-1][2] == ((0, a.x + a.u[0]),) and loop.value("a.z") == a.x + a.u[0]
+    python_log = []
+    c, d = MockFmi("a", python_log), MockFmi("b", python_log)
+    system = System({"a": c, "b": d}, [("b.y", "a.u0"), ("a.z", "b.u0")])
+    alg = master("jacobi")
+    alg.setup(system, system.instantiate(0.0, None), start_ticks=0)
+    try:
+        alg.refresh(0)
+        alg.advance(0, 3)
+    finally:
+        alg.close()
+    assert [e[:2] for e in python_log[-7:]] == [("a", "step"), ("b", "step"), ("a", "get"),
+                                                ("b", "get"), ("a", "set"), ("a", "get"),
+                                                ("b", "set")]
+    # the same values set and read
+    assert [e for e in python_log if e[1] != "get"] == [e for e in log if e[1] != "get"]
+
+
+def test_a_read_used_in_between_is_kept():
+    g = fp.OpSpec(OP_GET, 0, n=1, vr=0, val=0)
+    use = fp.OpSpec(OP_SET, 1, n=1, vr=1, val=0)       # reads pool 0, written by g
+    other = fp.OpSpec(OP_SET, 1, n=1, vr=1, val=1)
+    assert without_dead_reads([g, use, g]) == (g, use, g)
+    dead = without_dead_reads([g, other, g])
+    assert dead[0].kind == OP_COPY and dead[1:] == (other, g)
+    slope = fp.OpSpec(OP_SET, 1, n=1, vr=1, val=1, pre=(fp.copy_plain(1, 0),))  # copies pool 0
+    assert without_dead_reads([g, slope, g]) == (g, slope, g)
 
 
 @pytest.mark.parametrize("engine", ENGINES)
