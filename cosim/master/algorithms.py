@@ -118,10 +118,9 @@ class Jacobi(MasterAlgorithm):
     engine:
         ``"compiled"``: the inner loop runs in C (:mod:`rotorcosim.cosim.engine.fastpath`),
         with the same FMI calls (less the reads nothing uses) and bit-identical
-        results; ``"python"``: the
-        reference loop in Python. Default (``None``): compiled when every
-        component is an FMU instance and ``parallel`` is off, else Python
-        (with a note).
+        results; ``"python"``: the reference loop in Python. Default
+        (``None``): compiled when every component is an FMU instance and
+        ``parallel`` is off, else Python (with a note).
 
     Example
     -------
