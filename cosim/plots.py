@@ -323,14 +323,14 @@ def contact_force_figure_of(results, force: str, *, x_b: str | None = None,
     :data:`TRACE_PIECE` points at a time.
     """
     n = len(results)
-    piece = TRACE_PIECE if n > LINE_CHUNK else None
+    piece = TRACE_PIECE if n > LINE_CHUNK else LINE_CHUNK  # a decimated trace: one line
 
     def plot(ax, name, scale=1.0, **kw):
         def read_y(lo, hi):
             y = results.column(name, slice(lo, hi))
             return y if scale == 1.0 else y * scale
         t, y = decimate_rows(lambda lo, hi: results.column("time", slice(lo, hi)), read_y, n)
-        _line(ax, lambda lo, hi: (t[lo:hi], y[lo:hi]), len(t), piece=piece or len(t), **kw)
+        _line(ax, lambda lo, hi: (t[lo:hi], y[lo:hi]), len(t), piece=piece, **kw)
 
     rows = 2 if x_b is not None or y_b is not None else 1
     fig = Figure(figsize=(8.0, 3.0 * rows), layout="constrained")
@@ -475,15 +475,8 @@ def spectrum_figures_of(results, spec, out_dir: str | os.PathLike, *,
 def _spectrum_window(results, spectrum: Mapping[str, Any] | None):
     """``(rows, marks, title)`` of the spectrum: the summary's window, else the last half.
 
-    ``results``: the run's results (``rows`` is a slice), or its time vector
-    (``rows`` is then a boolean mask of it).
+    ``rows`` is a slice of the rows of ``results``.
     """
-    if isinstance(results, np.ndarray):
-        t = results
-        rows, marks, title = _spectrum_window(_Arrays(len(t), {"time": t}), spectrum)
-        mask = np.zeros(len(t), dtype=bool)
-        mask[rows] = True
-        return mask, marks, title
     n = len(results)
     if spectrum and spectrum.get("window_s") is not None:
         t0, t1 = (float(x) for x in spectrum["window_s"])

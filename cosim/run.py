@@ -307,9 +307,9 @@ def run_scenario(scenario: str | Path | Scenario, *, out_dir: str | Path,
     hook = _summary_hook(scn)
     target = Path(out_dir)
     # matplotlib is imported in a second process while this one runs the co-simulation
-    worker = (figure_worker if figure_worker is not None
-              else FigureWorker(enabled=plots and scn.plots is not None))
-    if not (plots and scn.plots is not None):
+    drawing = plots and scn.plots is not None
+    worker = figure_worker if figure_worker is not None else FigureWorker(enabled=drawing)
+    if not drawing:
         worker.abort()                      # an early figure process this run does not need
     with worker, \
             RunFolder(target, force=force) as rf:

@@ -340,7 +340,6 @@ class AngleSet:
         return 2 * len(self.fixed) + 4 * len(self.windows)
 
 
-
 def _in_window(t: float, w: tuple[float, float]) -> bool:
     c, h = 0.5 * (w[0] + w[1]), 0.5 * (w[1] - w[0])
     return abs((t - c + math.pi) % (2 * math.pi) - math.pi) <= h

@@ -45,7 +45,10 @@ def _window(results, name: str, span: tuple[float, float]):
 
 
 def _last_contact(results, force: str) -> float | None:
-    """:func:`~rotorcosim.cosim.contact_metrics.last_contact_time` of ``force > 0``, reading the column backwards a block at a time."""
+    """:func:`~rotorcosim.cosim.contact_metrics.last_contact_time` of ``force > 0``.
+
+    The column is read backwards a block at a time.
+    """
     for hi in range(len(results), 0, -ROW_BLOCK):
         lo = max(0, hi - ROW_BLOCK)
         hit = np.flatnonzero(results.column(force, slice(lo, hi)) > 0.0)

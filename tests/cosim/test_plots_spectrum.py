@@ -5,14 +5,19 @@ from __future__ import annotations
 import numpy as np
 
 from rotorcosim.cosim.plots import _spectrum_window, spectrum_figure
+from rotorcosim.cosim.results import Results
+
+
+def _times(t):
+    return Results(time=t, names=(), values=np.zeros((len(t), 0)))
 
 
 def test_spectrum_uses_the_summary_window_and_marks_its_orders():
     t = np.linspace(0.0, 0.3, 30001)
-    rows, marks, title = _spectrum_window(t, {"window_s": [0.10, 0.15], "orders": [4.0],
-                                              "amplitudes": [791.3]})
+    rows, marks, title = _spectrum_window(_times(t), {"window_s": [0.10, 0.15],
+                                                      "orders": [4.0], "amplitudes": [791.3]})
     assert abs(t[rows][0] - 0.10) < 1e-12 and abs(t[rows][-1] - 0.15) < 1e-12
-    assert rows.sum() == 5001
+    assert len(t[rows]) == 5001
     assert marks == {4.0: 791.3}
     assert "0.1-0.15 s" in title and "summary" in title
     w = 1000.0
@@ -28,7 +33,7 @@ def test_spectrum_uses_the_summary_window_and_marks_its_orders():
 
 def test_without_a_summary_window_the_last_half_is_used():
     t = np.linspace(0.0, 1.0, 11)
-    rows, marks, title = _spectrum_window(t, None)
+    rows, marks, title = _spectrum_window(_times(t), None)
     assert t[rows].tolist() == t[5:].tolist() and marks is None
 
 
