@@ -119,6 +119,7 @@ def build_fmu(
     method: Method = "rk4",
     n_substeps: int = 10,
     max_step: float | None = None,
+    quiet_substeps: int | None = None,
     default_step: float | None = None,
     use_cache: bool = True,
     fmi_version: FmiVersion = 2,
@@ -140,6 +141,15 @@ def build_fmu(
         parameter ``n_substeps``, settable before initialization).
     max_step:
         Upper bound on the internal step in seconds (0/None: only ``n_substeps``).
+    quiet_substeps:
+        For a component with dormant laws (contact), the RK4 steps per
+        communication step while every law stays dormant (None: as
+        ``n_substeps``). The step is cut into ``quiet_substeps`` segments; a
+        segment over which one RK4 step without the dormant laws finds every
+        guard negative at all its stages is that one step, any other segment
+        is taken in ``n_substeps`` substeps as before. Fewer than
+        ``n_substeps`` makes free flight cheaper; the quiet dynamics (mount,
+        actuator) must be resolved by the longer step.
     default_step:
         ``DefaultExperiment/@stepSize`` written into the model description.
     use_cache:
@@ -157,6 +167,11 @@ def build_fmu(
         raise BuildError(f"{component.name}: n_substeps must be >= 1, found {n_substeps}")
     if max_step is not None and not max_step > 0:
         raise BuildError(f"{component.name}: max_step must be > 0, found {max_step}")
+    if quiet_substeps is not None and (isinstance(quiet_substeps, bool)
+                                       or not isinstance(quiet_substeps, int)
+                                       or quiet_substeps < 1):
+        raise BuildError(f"{component.name}: quiet_substeps must be an integer >= 1, "
+                         f"found {quiet_substeps!r}")
     if fmi_version not in _FLAVOURS:
         raise BuildError(f"{component.name}: fmi_version must be 2 or 3, found {fmi_version!r}")
     t_start = time.perf_counter()
@@ -171,7 +186,7 @@ def build_fmu(
 
     def render(guid):
         code = generate(component, guid=guid, method=method, n_substeps=n_substeps,
-                        max_step=max_step or 0.0)
+                        max_step=max_step or 0.0, quiet_substeps=quiet_substeps or 0)
         if fmi_version == 3:
             md = model_description_xml3(component, token=guid, model_identifier=mid,
                                         n_substeps=n_substeps, default_step=default_step)

@@ -95,7 +95,7 @@ def _c_string(s: str) -> str:
 
 
 def generate(component: Component, *, guid: str, method: Method = "rk4",
-             n_substeps: int = 10, max_step: float = 0.0,
+             n_substeps: int = 10, max_step: float = 0.0, quiet_substeps: int = 0,
              newton_max_iter: int = 20, newton_rtol: float = 1e-10,
              newton_atol: float = 1e-10) -> GeneratedCode:
     """Generate the CasADi C code and the model configuration header."""
@@ -151,6 +151,7 @@ def generate(component: Component, *, guid: str, method: Method = "rk4",
 #define CLOCK_PARAM {clock_param}
 #define N_SUBSTEPS_DEFAULT {int(n_substeps)}
 #define RC_MAX_STEP {float(max_step)!r}
+#define RC_QUIET_SUBSTEPS {int(quiet_substeps)}
 #define RC_IMPLICIT {0 if method == "rk4" else 1}
 #define RC_HAS_QUIET {1 if "step_quiet" in funcs else 0}
 #define RC_N_GUARD {c.guard.numel_out(0) if "guard" in funcs else 0}

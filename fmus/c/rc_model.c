@@ -153,6 +153,34 @@ static int quiet_start(Model *m, double t) {
 }
 #endif
 
+static void step_args(Model *m, double *tt, double *hh, double *xnew) {
+    m->arg[0] = tt; m->arg[1] = m->d.x; m->arg[2] = m->d.xd;
+    m->arg[3] = m->ustage; m->arg[4] = m->d.du; m->arg[5] = m->d.p;
+    m->arg[6] = hh;
+    m->res[0] = xnew;
+}
+
+#if RC_HAS_QUIET
+/* The RK4 substep without the dormant laws from t to t + h, taken (*taken = 1) only if
+   no guard is non-negative at any of its stages; the inputs are staged at t already. */
+static int quiet_substep(Model *m, double t, double h, int *taken) {
+    double hh = h, tt = t, engaged = 1.0;
+    double xnew[PAD(N_X)];
+    int failed;
+    *taken = 0;
+    step_args(m, &tt, &hh, xnew);
+    m->res[1] = &engaged;
+    failed = RC_STEP_QUIET(m->arg, m->res, m->iw, m->w, 0);
+    m->res[1] = 0;
+    if (failed) return rc_msg(m, "step evaluation failed at t=%g", t);
+    if (engaged == 0.0) {
+        memcpy(m->d.x, xnew, sizeof(double) * N_X);
+        *taken = 1;
+    }
+    return 0;
+}
+#endif
+
 /* One explicit substep from t to t + h (inputs extrapolated from t0). With dormant laws
    (RC_HAS_QUIET), where their guards are negative at the start the substep without them
    comes first; it counts the RK4 stages at which a guard is not negative, and only then
@@ -162,41 +190,56 @@ static int substep(Model *m, double t, double h, double t0) {
     double xnew[PAD(N_X)];
     stage_inputs(m, t - t0);
 #if RC_HAS_QUIET
-    int quiet = quiet_start(m, t);
-#endif
-    m->arg[0] = &tt; m->arg[1] = m->d.x; m->arg[2] = m->d.xd;
-    m->arg[3] = m->ustage; m->arg[4] = m->d.du; m->arg[5] = m->d.p;
-    m->arg[6] = &hh;
-    m->res[0] = xnew;
-#if RC_HAS_QUIET
-    if (quiet) {
-        double engaged = 1.0;
-        m->res[1] = &engaged;
-        int failed = RC_STEP_QUIET(m->arg, m->res, m->iw, m->w, 0);
-        m->res[1] = 0;
-        if (failed) return rc_msg(m, "step evaluation failed at t=%g", t);
-        if (engaged == 0.0) {
-            memcpy(m->d.x, xnew, sizeof(double) * N_X);
-            return 0;
-        }
+    if (quiet_start(m, t)) {
+        int taken;
+        if (quiet_substep(m, t, h, &taken)) return -1;
+        if (taken) return 0;
     }
 #endif
+    step_args(m, &tt, &hh, xnew);
     if (RC_STEP(m->arg, m->res, m->iw, m->w, 0)) return rc_msg(m, "step evaluation failed at t=%g", t);
     memcpy(m->d.x, xnew, sizeof(double) * N_X);
     return 0;
 }
 #endif
 
-static int integrate(Model *m, double ta, double tb, double t0, double hmax) {
-    double len = tb - ta, h;
+/* equal substeps, none longer than hmax, over len from ta */
+static int fine_steps(Model *m, double ta, double len, double t0, double hmax) {
+    double h;
     long n, i;
-    if (N_X == 0 || len <= 0.0) return 0;
     n = (long)ceil(len / hmax - 1e-9);
     if (n < 1) n = 1;
     h = len / (double)n;
     for (i = 0; i < n; i++)
         if (substep(m, ta + (double)i * h, h, t0)) return -1;
     return 0;
+}
+
+/* From ta to tb. With a quiet step longer than the substep (RC_QUIET_SUBSTEPS), the
+   interval is cut into quiet segments: a segment whose dormant laws stay dormant at every
+   stage of one RK4 step over it is that step; any other segment is taken in substeps. */
+static int integrate(Model *m, double ta, double tb, double t0, double hmax, double hquiet) {
+    double len = tb - ta;
+    if (N_X == 0 || len <= 0.0) return 0;
+#if RC_HAS_QUIET && !RC_IMPLICIT
+    if (hquiet > hmax) {
+        long n = (long)ceil(len / hquiet - 1e-9), i;
+        double hs;
+        if (n < 1) n = 1;
+        hs = len / (double)n;
+        for (i = 0; i < n; i++) {
+            double a = ta + (double)i * hs;
+            int taken = 0;
+            stage_inputs(m, a - t0);
+            if (quiet_start(m, a) && quiet_substep(m, a, hs, &taken)) return -1;
+            if (!taken && fine_steps(m, a, hs, t0, hmax)) return -1;
+        }
+        return 0;
+    }
+#else
+    (void)hquiet;
+#endif
+    return fine_steps(m, ta, len, t0, hmax);
 }
 
 #if HAS_CLOCK
@@ -246,10 +289,14 @@ int rc_exit_initialization(Model *m) {
 }
 
 int rc_do_step(Model *m, double t0, double h, const char *api) {
-    double t1 = t0 + h, t = t0, hmax;
+    double t1 = t0 + h, t = t0, hmax, hquiet = 0.0;
     int i, s = 0;
     hmax = h / (double)m->d.n_substeps;
     if (RC_MAX_STEP > 0.0 && hmax > RC_MAX_STEP) hmax = RC_MAX_STEP;
+    if (RC_QUIET_SUBSTEPS > 0) {
+        hquiet = h / (double)RC_QUIET_SUBSTEPS;
+        if (RC_MAX_STEP > 0.0 && hquiet > RC_MAX_STEP) hquiet = RC_MAX_STEP;
+    }
 #if HAS_CLOCK
     {
         double Ts = sample_period(m);
@@ -261,12 +308,12 @@ int rc_do_step(Model *m, double t0, double h, const char *api) {
                 tk = (double)m->d.next_tick * Ts;
             }
             seg = tk < t1 - 1e-9 * Ts ? tk : t1;
-            s = integrate(m, t, seg, t0, hmax);
+            s = integrate(m, t, seg, t0, hmax, hquiet);
             t = seg;
         }
     }
 #else
-    s = integrate(m, t, t1, t0, hmax);
+    s = integrate(m, t, t1, t0, hmax, hquiet);
 #endif
     if (s) return s;
     if (!all_finite(m->d.x, N_X))

@@ -33,3 +33,55 @@ def _symbols(fmu) -> str:
     with zipfile.ZipFile(fmu) as z:
         so = next(n for n in z.namelist() if n.endswith(".so"))
         return z.read(so).decode("latin-1")
+
+
+def _run(fmu, f, stop=0.2, step=1e-4):
+    return simulate_fmu(str(fmu), stop_time=stop, step_size=step, output_interval=step,
+                        start_values={"f": f}, output=["x_out", "v_out", "wall"])
+
+
+@pytest.mark.slow
+def test_quiet_substeps_in_free_flight_are_single_rk4_steps(tmp_path):
+    # f = 5 N on k = 1e4 N/m: the mass swings to 1 mm at most, never reaching the wall
+    # at 1 mm + 1 um
+    c = bouncer()
+    quiet = build_fmu(c.with_defaults({"gap": 1.001e-3}), tmp_path / "q",
+                      n_substeps=10, quiet_substeps=2)
+    coarse = build_fmu(c.with_defaults({"gap": 1.001e-3}), tmp_path / "c", n_substeps=2)
+    fine = build_fmu(c.with_defaults({"gap": 1.001e-3}), tmp_path / "f", n_substeps=10)
+    rq, rc, rf = (_run(p, 5.0) for p in (quiet, coarse, fine))
+    assert (rq["wall"] == 0).all() and rq["x_out"].max() > 0.9e-3
+    for name in ("x_out", "v_out"):
+        assert np.array_equal(rq[name], rc[name]), name
+    assert not np.array_equal(rq["x_out"], rf["x_out"])  # the 10 substeps were not taken
+
+
+@pytest.mark.slow
+def test_quiet_substeps_resolve_each_impact_with_the_substeps(tmp_path):
+    """Impacts are integrated with n_substeps: the orbit keeps the accuracy of the fine grid.
+
+    Against a reference of 100 substeps, 2 quiet steps per communication step lose
+    little over 10 substeps everywhere, while 2 substeps everywhere lose far more (the
+    stiff wall is under-resolved).
+    """
+    c = bouncer()
+    fmus = {"quiet": build_fmu(c, tmp_path / "q", n_substeps=10, quiet_substeps=2),
+            "fine": build_fmu(c, tmp_path / "f", n_substeps=10),
+            "coarse": build_fmu(c, tmp_path / "c", n_substeps=2),
+            "ref": build_fmu(c, tmp_path / "r", n_substeps=100)}
+    res = {k: _run(p, 15.0) for k, p in fmus.items()}
+    wall = res["ref"]["wall"]
+    assert (wall < 0).sum() > 50 and (wall == 0).sum() > 500   # impacts and free flight
+    err = {k: np.max(np.abs(res[k]["x_out"] - res["ref"]["x_out"]))
+           for k in ("quiet", "fine", "coarse")}
+    assert err["quiet"] < 2.0 * err["fine"] + 1e-12, err
+    assert err["coarse"] > 10.0 * err["quiet"], err
+
+
+@pytest.mark.parametrize("bad", [0, -1, 1.5, True, "2"])
+def test_quiet_substeps_must_be_a_positive_integer(tmp_path, bad):
+    from rotorcosim.fmus import BuildError
+
+    with pytest.raises(BuildError, match=r"bouncer: quiet_substeps must be an integer >= 1, "
+                                         r"found " + repr(bad).replace(".", r"\.")):
+        build_fmu(bouncer(), tmp_path, quiet_substeps=bad)

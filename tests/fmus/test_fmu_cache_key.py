@@ -28,6 +28,7 @@ def test_key_is_stable_and_ignores_use_cache():
     {"options": {"n_substeps": 4}},
     {"options": {"n_substeps": 10, "method": "trapezoidal"}},
     {"options": {"n_substeps": 10, "max_step": 1e-6}},
+    {"options": {"n_substeps": 10, "quiet_substeps": 2}},
     {"options": {"n_substeps": 10, "default_step": 1e-5}},
     {"options": {"n_substeps": 10, "pole_model": "independent"}},   # a factory option
     {"sources": "s1"},
