@@ -258,10 +258,40 @@ def _figure_worker(command: str | None, words: list[str]):
     return FigureWorker()
 
 
+#: commands after which the console script leaves at once (:func:`entry`): what they
+#: write is complete and closed when they return, and nothing they start outlives them
+QUICK_EXIT = ("run",)
+
+
+def _command(words: list[str]) -> str | None:
+    return next((w for w in words if not w.startswith("-")), None)
+
+
+def entry() -> None:
+    """The ``rotorcosim`` console script: :func:`main`, then exit with its status.
+
+    After a command of :data:`QUICK_EXIT` the process ends with ``os._exit`` once
+    the standard streams and the logging handlers are flushed: the interpreter's
+    teardown (releasing every module and object of numpy, CasADi, h5py and fmpy)
+    costs tens of milliseconds and writes nothing.
+    """
+    code = main()
+    if _command(sys.argv[1:]) in QUICK_EXIT:
+        if "logging" in sys.modules:
+            sys.modules["logging"].shutdown()
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):  # the reader went away, or the stream is closed
+                pass
+        os._exit(code)
+    sys.exit(code)
+
+
 def main(argv: list[str] | None = None) -> int:
     pin_blas_threads()
     words = sys.argv[1:] if argv is None else argv
-    command = next((w for w in words if not w.startswith("-")), None)
+    command = _command(words)
     worker = _figure_worker(command, words)
     try:
         return _main(argv, command, worker)
@@ -293,4 +323,4 @@ def _main(argv, command, worker) -> int:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    raise SystemExit(main())
+    entry()
