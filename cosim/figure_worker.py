@@ -60,35 +60,38 @@ class FigureWorker:
         where fork is not available).
     """
 
-    def __init__(self, enabled: bool = True):
+    def __init__(self, enabled: bool = True, drawers: int | None = None):
         self._pid: int | None = None
-        self._jobs = 0
+        self._jobs: list[int] = []          # the drawer of each job handed over
         self._local: list[tuple[str, Any]] = []
         self._spool: str | None = None
         if enabled and _can_fork():
-            self._start()
+            self._start(_drawers() if drawers is None else max(1, int(drawers)))
 
     @property
     def forked(self) -> bool:
         """Whether the jobs are drawn in a second process."""
         return self._pid is not None
 
-    def _start(self) -> None:
-        job_r, job_w = os.pipe()
-        ans_r, ans_w = os.pipe()
+    def _start(self, drawers: int) -> None:
+        pipes = [(os.pipe(), os.pipe()) for _ in range(drawers)]  # (job r, w), (answer r, w)
         self._spool = tempfile.mkdtemp(prefix="rotorcosim-figures-")
         pid = os.fork()
         if pid == 0:  # the child: never returns into the parent's code
             code = 1
             try:
-                os.close(job_w)
-                os.close(ans_r)
-                code = _serve(job_r, ans_w)
+                for (_, job_w), (ans_r, _) in pipes:
+                    os.close(job_w)
+                    os.close(ans_r)
+                code = _serve_all([(job[0], ans[1]) for job, ans in pipes])
             finally:
                 os._exit(code)
-        os.close(job_r)
-        os.close(ans_w)
-        self._pid, self._job_fd, self._ans_fd = pid, job_w, ans_r
+        for (job_r, _), (_, ans_w) in pipes:
+            os.close(job_r)
+            os.close(ans_w)
+        self._pid = pid
+        self._job_fds = [job[1] for job, _ in pipes]
+        self._ans_fds = [ans[0] for _, ans in pipes]
 
     def submit(self, function: str, **kwargs: Any) -> None:
         """Draw ``plots.<function>(**kwargs)`` (which returns ``{name: Path}``)."""
@@ -99,12 +102,13 @@ class FigureWorker:
             fd, path = tempfile.mkstemp(dir=self._spool, suffix=".pickle")
             with os.fdopen(fd, "wb") as fh:
                 pickle.dump((function, kwargs), fh, protocol=pickle.HIGHEST_PROTOCOL)
-            os.write(self._job_fd, (path + "\n").encode())
+            drawer = len(self._jobs) % len(self._job_fds)
+            os.write(self._job_fds[drawer], (path + "\n").encode())
         except OSError as exc:  # the disk is full, or the process is gone (a closed pipe)
             self._local.append(("error", f"{function}: cannot hand it to the figure "
                                          f"process ({exc})"))
             return
-        self._jobs += 1
+        self._jobs.append(drawer)
 
     def finish(self) -> tuple[dict[str, Path], list[str]]:
         """Wait for every job; ``(files written, error messages)``.
@@ -113,16 +117,10 @@ class FigureWorker:
         """
         answers = self._local
         if self._pid is not None:
-            os.close(self._job_fd)
+            for fd in self._job_fds:
+                os.close(fd)
             try:
-                with os.fdopen(self._ans_fd, "rb") as fh:
-                    for _ in range(self._jobs):
-                        try:
-                            answers.append(pickle.load(fh))
-                        except (EOFError, pickle.UnpicklingError):
-                            answers.append(("error", "the figure process ended before "
-                                                     "drawing every figure"))
-                            break
+                answers += self._answers()
             except BaseException:
                 self.abort()
                 raise
@@ -143,10 +141,27 @@ class FigureWorker:
             return
         with contextlib.suppress(ProcessLookupError):
             os.kill(self._pid, signal.SIGTERM)
-        for fd in (self._job_fd, self._ans_fd):
+        for fd in (*self._job_fds, *self._ans_fds):
             with contextlib.suppress(OSError):
                 os.close(fd)
         self._reap()
+
+    def _answers(self) -> list[tuple[str, Any]]:
+        """The answers of the jobs handed over, in the order they were submitted."""
+        by_drawer = []
+        for drawer, fd in enumerate(self._ans_fds):
+            got: list[tuple[str, Any]] = []
+            with os.fdopen(fd, "rb") as fh:
+                for _ in range(self._jobs.count(drawer)):
+                    try:
+                        got.append(pickle.load(fh))
+                    except (EOFError, pickle.UnpicklingError):
+                        got.append(("error", "the figure process ended before drawing "
+                                             "every figure"))
+                        break
+            by_drawer.append(iter(got))
+        missing = ("error", "the figure process ended before drawing every figure")
+        return [next(by_drawer[d], missing) for d in self._jobs]
 
     def _reap(self) -> None:
         pid, self._pid = self._pid, None
@@ -186,12 +201,57 @@ def _terminate(signum, frame):
     raise SystemExit(1)
 
 
-def _serve(job_fd: int, ans_fd: int) -> int:
-    """The child's loop: import the figure code, then draw each job named on ``job_fd``."""
+def _drawers() -> int:
+    """Drawing processes for this machine: two where two cores are free to run them."""
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        cores = os.cpu_count() or 1
+    return 2 if cores >= 2 else 1
+
+
+def _serve_all(pipes: list[tuple[int, int]]) -> int:
+    """The child: import the figure code, fork a drawer per further pipe, serve the first.
+
+    The drawers forked after the import share its pages. Each is ended with
+    this process (SIGTERM) and waited for before it exits.
+    """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _terminate)
     with contextlib.suppress(Exception):  # an import error is reported by each job
         from . import plots  # noqa: F401  (matplotlib, while the parent runs)
+    drawers = []
+    try:
+        for i, (job_fd, ans_fd) in enumerate(pipes[1:], start=1):
+            pid = os.fork()
+            if pid == 0:
+                code = 1
+                try:
+                    for k, fds in enumerate(pipes):
+                        if k != i:
+                            for fd in fds:
+                                with contextlib.suppress(OSError):
+                                    os.close(fd)
+                    code = _serve(job_fd, ans_fd)
+                finally:
+                    os._exit(code)
+            drawers.append(pid)
+            os.close(job_fd)
+            os.close(ans_fd)
+        return _serve(*pipes[0])
+    except BaseException:
+        for pid in drawers:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGTERM)
+        raise
+    finally:
+        for pid in drawers:
+            with contextlib.suppress(ChildProcessError):
+                os.waitpid(pid, 0)
+
+
+def _serve(job_fd: int, ans_fd: int) -> int:
+    """A drawer's loop: draw each job named on ``job_fd``, answer on ``ans_fd``."""
     with os.fdopen(job_fd, "rb") as jobs, os.fdopen(ans_fd, "wb") as answers:
         for line in jobs:
             path = line.decode().rstrip("\n")

@@ -421,8 +421,13 @@ def run_figures(time, columns: Mapping[str, np.ndarray], spec,
     return run_figures_of(_columns(time, columns), spec, out_dir)
 
 
-def run_figures_of(results, spec, out_dir: str | os.PathLike) -> dict[str, Path]:
-    """:func:`run_figures` of the signals of ``results`` (read a block at a time)."""
+def run_figures_of(results, spec, out_dir: str | os.PathLike, *,
+                   figures: tuple[str, ...] = ("orbit", "contact_force")) -> dict[str, Path]:
+    """:func:`run_figures` of the signals of ``results`` (read a block at a time).
+
+    ``figures``: which of the two to draw (each is drawn only if ``spec`` names its
+    signals).
+    """
     out = Path(out_dir)
     files: dict[str, Path] = {}
 
@@ -431,11 +436,11 @@ def run_figures_of(results, spec, out_dir: str | os.PathLike) -> dict[str, Path]
 
     tb = spec.tdb or (None, None)
     x_b, y_b = recorded(tb[0]), recorded(tb[1])
-    if spec.orbit is not None:
+    if spec.orbit is not None and "orbit" in figures:
         fig = orbit_figure_of(results, spec.orbit[0], spec.orbit[1], angle=recorded(spec.angle),
                               clearance=spec.clearance, x_b=x_b, y_b=y_b)
         files["orbit"] = save_figure(fig, out / "orbit.png")
-    if spec.force is not None:
+    if spec.force is not None and "contact_force" in figures:
         fig = contact_force_figure_of(results, spec.force, x_b=x_b, y_b=y_b)
         files["contact_force"] = save_figure(fig, out / "contact_force.png")
     return files

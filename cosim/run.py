@@ -440,7 +440,9 @@ def _write_files(scn: Scenario, rf: RunFolder, results: Results, streamed, hook,
         # never every row; the figure process reads them itself
         rows = results if isinstance(results, SpooledResults) else _stored(files["hdf5"], results)
         if plotting and len(rows) > 1:  # drawn while the summary is computed
-            worker.submit("run_figures_of", results=rows, spec=scn.plots, out_dir=out)
+            for figure in ("orbit", "contact_force"):  # one job each: drawn side by side
+                worker.submit("run_figures_of", results=rows, spec=scn.plots, out_dir=out,
+                              figures=(figure,))
         if hook is not None:
             figures = _run_hook(scn, hook, rows, out, summary, final=rf.target, plots=plots)
         if plotting:

@@ -126,7 +126,7 @@ def test_an_interrupt_while_the_figures_are_drawn_ends_the_figure_process(tmp_pa
     if not _can_fork():
         pytest.skip("fork is not available here")
 
-    def slow(results, spec, out_dir):
+    def slow(results, spec, out_dir, **figures):
         from rotorcosim.cosim.results import atomic_write
 
         with atomic_write(out_dir / "orbit.png", "wb"):
@@ -186,3 +186,50 @@ def test_a_figure_process_that_died_is_reported_not_raised(tmp_path):
     fw.submit("run_figures", time=t, columns=cols, spec=SPEC, out_dir=tmp_path)
     files, errors = fw.finish()
     assert files == {} and len(errors) == 1 and "figure process" in errors[0]
+
+
+def test_two_drawers_draw_side_by_side_and_answer_in_submission_order(tmp_path, monkeypatch):
+    monkeypatch.setattr(plots, "pid_job", _pid_job, raising=False)
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    with FigureWorker(drawers=2) as fw:
+        if not fw.forked:
+            pytest.skip("fork is not available here")
+        t0 = time.monotonic()
+        fw.submit("pid_job", out_dir=tmp_path / "a", delay=1.0)
+        fw.submit("pid_job", out_dir=tmp_path / "b", delay=1.0)
+        fw.submit("no_such_figure", out_dir=tmp_path)
+        files, errors = fw.finish()
+        elapsed = time.monotonic() - t0
+    pids = {p.name for p in tmp_path.rglob("pid-*.txt")}
+    assert len(pids) == 2 and f"pid-{os.getpid()}.txt" not in pids   # two other processes
+    assert elapsed < 1.9   # the two 1 s jobs ran at the same time
+    assert len(errors) == 1 and "no_such_figure" in errors[0]
+
+
+def test_abort_ends_the_second_drawer_too(tmp_path, monkeypatch):
+    def endless(out_dir):
+        from rotorcosim.cosim.results import atomic_write
+
+        (out_dir / f"pid-{os.getpid()}").write_text("")
+        with atomic_write(out_dir / "never.png", "wb"):
+            time.sleep(60)
+        return {}
+
+    monkeypatch.setattr(plots, "endless", endless, raising=False)
+    monkeypatch.setattr(plots, "pid_job", _pid_job, raising=False)
+    fw = FigureWorker(drawers=2)
+    if not fw.forked:
+        pytest.skip("fork is not available here")
+    (tmp_path / "first").mkdir()
+    fw.submit("pid_job", out_dir=tmp_path / "first")   # the first drawer
+    fw.submit("endless", out_dir=tmp_path)             # the second
+    deadline = time.monotonic() + 30
+    while len(list(tmp_path.glob("*.tmp"))) == 0 and time.monotonic() < deadline:
+        time.sleep(0.02)
+    drawer = int(next(tmp_path.glob("pid-*")).name.split("-")[1])
+    assert drawer != fw._pid
+    fw.abort()
+    with pytest.raises(ProcessLookupError):
+        os.kill(drawer, 0)                                   # ended and reaped
+    assert not list(tmp_path.glob("*.tmp")) and not (tmp_path / "never.png").exists()
