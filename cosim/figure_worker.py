@@ -7,9 +7,12 @@ child imports :mod:`~rotorcosim.cosim.plots` (and so matplotlib) while the
 parent sets up and runs the co-simulation, then draws each job the parent
 hands it (:meth:`FigureWorker.submit`, a function of :mod:`.plots` and its
 keyword arguments) while the parent writes the results and computes the
-summary. Each PNG is written atomically (a temporary file renamed into
-place); :meth:`FigureWorker.finish` returns only when every job submitted is
-complete or has failed, so no figure is written after it.
+summary. Where two cores are free the child forks a second drawer as soon as it
+has imported matplotlib (sharing its pages): the jobs go to the two in turn, so
+that two figures are drawn at a time once the data exist. Each PNG is written
+atomically (a temporary file renamed into place); :meth:`FigureWorker.finish`
+returns only when every job submitted is complete or has failed (their answers
+in the order submitted), so no figure is written after it.
 
 The arguments of a job go through a temporary file (a pipe could fill and block the
 parent while the child still imports), named on the job pipe; a run hands over
@@ -17,9 +20,9 @@ its results as a view of the rows on disk
 (:class:`~rotorcosim.cosim.stored.SpooledResults`), and the child reads the columns
 each figure needs a block at a time, not the whole run. The child
 answers each job on a second pipe with the files it wrote or its error.
-The child ignores SIGINT (an interrupt stops the run, the parent decides what
-to keep) and ends on SIGTERM (:meth:`FigureWorker.abort`) leaving no
-temporary file behind. Where ``fork`` is not available, or other threads run
+The drawers ignore SIGINT (an interrupt stops the run, the parent decides what
+to keep) and end on SIGTERM (:meth:`FigureWorker.abort`, which the child passes
+on to the second drawer and waits for) leaving no temporary file behind. Where ``fork`` is not available, or other threads run
 in the process, jobs are drawn in the calling process at :meth:`submit`.
 
 Example
@@ -58,6 +61,9 @@ class FigureWorker:
     enabled:
         ``False``: no process; every job is drawn in the calling process (as
         where fork is not available).
+    drawers:
+        Drawing processes (default: 2 where this process may run on two or
+        more cores, else 1).
     """
 
     def __init__(self, enabled: bool = True, drawers: int | None = None):
