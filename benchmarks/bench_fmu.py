@@ -10,7 +10,7 @@ Builds every builtin component into an empty cache (cold), then a second time
 the Jeffcott FMU through fmpy's ``FMU2Slave`` (median over repeats). Then the
 CPU time of one ``doStep`` (h = 10 us) of every builtin FMU at its start state
 with its inputs zero (default build: 10 RK4 substeps), and of the three fig9
-FMUs with fig9's build options; the TDB out of contact (rotor at 20 % of the
+FMUs with the build options of the builtin fig9 scenario; the TDB out of contact (rotor at 20 % of the
 clearance) and in contact (pressed 5 um into the ring), where its contact
 law is skipped and evaluated (``ComponentBuilder.dormant``).
 """
@@ -66,14 +66,15 @@ def per_step_costs(repeat: int) -> None:
           f"load {os.getloadavg()[0]:.1f}:")
     for name in builtin_names():
         print(f"  {name:<18} default build       {step_cost(builtin_fmu(name), repeat=repeat):7.2f} us")
+    from rotorcosim.cosim.loading import load_scenario
+
     c = table1_parameters("tdb")["clearance"]
-    fig9 = [("rotor", {"n_substeps": 4}, None, ""),
-            ("amb", {"n_substeps": 4, "pole_model": "independent"}, None, ""),
-            ("tdb", {"n_substeps": 10}, {"x_r": 0.2 * c, "vy_r": 0.01, "speed": 1000.0},
-             "out of contact"),
-            ("tdb", {"n_substeps": 10}, {"x_r": c + 5e-6, "speed": 1000.0}, "in contact")]
-    for name, build, inputs, note in fig9:
-        cost = step_cost(builtin_fmu(name, **build), inputs, repeat=repeat)
+    build = {v.builtin: dict(v.build) for v in load_scenario("fig9").components.values()}
+    fig9 = [("rotor", None, ""), ("amb", None, ""),
+            ("tdb", {"x_r": 0.2 * c, "vy_r": 0.01, "speed": 1000.0}, "out of contact"),
+            ("tdb", {"x_r": c + 5e-6, "speed": 1000.0}, "in contact")]
+    for name, inputs, note in fig9:
+        cost = step_cost(builtin_fmu(name, **build[name]), inputs, repeat=repeat)
         print(f"  {name:<18} fig9 build {note:<15} {cost:7.2f} us")
 
 
