@@ -412,6 +412,9 @@ def _write_files(scn: Scenario, rf: RunFolder, results: Results, streamed, hook,
     out = rf.path
     csv_job = None
     plotting = plots and scn.plots is not None
+    spooled = isinstance(results, SpooledResults)
+    if plotting and spooled:  # drawn from the spool while the files are written
+        _submit_run_figures(worker, results, scn, out)
     if streamed is None:  # the rows are in the spool (or in memory: the reference)
         csv_job = write_csv_aside(results, files["csv"])  # formatted on another core
         jobs.append(csv_job)
@@ -438,11 +441,9 @@ def _write_files(scn: Scenario, rf: RunFolder, results: Results, streamed, hook,
     try:
         # post-processing reads the columns it needs (from the spool, else from results.h5),
         # never every row; the figure process reads them itself
-        rows = results if isinstance(results, SpooledResults) else _stored(files["hdf5"], results)
-        if plotting and len(rows) > 1:  # drawn while the summary is computed
-            for figure in ("orbit", "contact_force"):  # one job each: drawn side by side
-                worker.submit("run_figures_of", results=rows, spec=scn.plots, out_dir=out,
-                              figures=(figure,))
+        rows = results if spooled else _stored(files["hdf5"], results)
+        if plotting and not spooled:  # drawn while the summary is computed
+            _submit_run_figures(worker, rows, scn, out)
         if hook is not None:
             figures = _run_hook(scn, hook, rows, out, summary, final=rf.target, plots=plots)
         if plotting:
@@ -471,6 +472,14 @@ def _write_files(scn: Scenario, rf: RunFolder, results: Results, streamed, hook,
         results = _stored(rf.target / files["hdf5"].name, results)
     return {"results": results, "files": files, "summary": summary, "figures": figures,
             "interrupted": interrupted}
+
+
+def _submit_run_figures(worker: FigureWorker, rows: Results, scn: Scenario, out: Path) -> None:
+    """Hand the orbit and the contact force figures to ``worker``, one job each."""
+    if len(rows) > 1:
+        for figure in ("orbit", "contact_force"):  # drawn side by side by two drawers
+            worker.submit("run_figures_of", results=rows, spec=scn.plots, out_dir=out,
+                          figures=(figure,))
 
 
 def _interrupt_text() -> str:
