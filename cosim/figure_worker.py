@@ -8,18 +8,19 @@ parent sets up and runs the co-simulation, then draws each job the parent
 hands it (:meth:`FigureWorker.submit`, a function of :mod:`.plots` and its
 keyword arguments) while the parent writes the results and computes the
 summary. Where two cores are free the child forks a second drawer as soon as it
-has imported matplotlib (sharing its pages): the jobs go to the two in turn, so
-that two figures are drawn at a time once the data exist. Each PNG is written
+has imported matplotlib (sharing its pages): both take jobs from one queue as
+they become free, so that two figures are drawn at a time once the data exist. Each PNG is written
 atomically (a temporary file renamed into place); :meth:`FigureWorker.finish`
 returns only when every job submitted is complete or has failed (their answers
 in the order submitted), so no figure is written after it.
 
 The arguments of a job go through a temporary file (a pipe could fill and block the
-parent while the child still imports), named on the job pipe; a run hands over
+parent while the child still imports), named on the job pipe in a fixed-size record
+that enters the pipe whole, so that each drawer's read takes one job; a run hands over
 its results as a view of the rows on disk
 (:class:`~rotorcosim.cosim.stored.SpooledResults`), and the child reads the columns
-each figure needs a block at a time, not the whole run. The child
-answers each job on a second pipe with the files it wrote or its error.
+each figure needs a block at a time, not the whole run. Each drawer
+answers each job it took on its own pipe with the files it wrote or its error.
 The drawers ignore SIGINT (an interrupt stops the run, the parent decides what
 to keep) and end on SIGTERM (:meth:`FigureWorker.abort`, which the child passes
 on to the second drawer and waits for) leaving no temporary file behind. Where ``fork`` is not available, or other threads run
@@ -68,7 +69,7 @@ class FigureWorker:
 
     def __init__(self, enabled: bool = True, drawers: int | None = None):
         self._pid: int | None = None
-        self._jobs: list[int] = []          # the drawer of each job handed over
+        self._jobs = 0                      # jobs handed over
         self._local: list[tuple[str, Any]] = []
         self._spool: str | None = None
         if enabled and _can_fork():
@@ -80,24 +81,24 @@ class FigureWorker:
         return self._pid is not None
 
     def _start(self, drawers: int) -> None:
-        pipes = [(os.pipe(), os.pipe()) for _ in range(drawers)]  # (job r, w), (answer r, w)
+        job_r, job_w = os.pipe()                          # one queue for every drawer
+        answers = [os.pipe() for _ in range(drawers)]     # one answer pipe each
         self._spool = tempfile.mkdtemp(prefix="rotorcosim-figures-")
         pid = os.fork()
         if pid == 0:  # the child: never returns into the parent's code
             code = 1
             try:
-                for (_, job_w), (ans_r, _) in pipes:
-                    os.close(job_w)
+                os.close(job_w)
+                for ans_r, _ in answers:
                     os.close(ans_r)
-                code = _serve_all([(job[0], ans[1]) for job, ans in pipes])
+                code = _serve_all(job_r, [ans_w for _, ans_w in answers])
             finally:
                 os._exit(code)
-        for (job_r, _), (_, ans_w) in pipes:
-            os.close(job_r)
+        os.close(job_r)
+        for _, ans_w in answers:
             os.close(ans_w)
-        self._pid = pid
-        self._job_fds = [job[1] for job, _ in pipes]
-        self._ans_fds = [ans[0] for _, ans in pipes]
+        self._pid, self._job_fd = pid, job_w
+        self._ans_fds = [ans_r for ans_r, _ in answers]
 
     def submit(self, function: str, **kwargs: Any) -> None:
         """Draw ``plots.<function>(**kwargs)`` (which returns ``{name: Path}``)."""
@@ -108,13 +109,12 @@ class FigureWorker:
             fd, path = tempfile.mkstemp(dir=self._spool, suffix=".pickle")
             with os.fdopen(fd, "wb") as fh:
                 pickle.dump((function, kwargs), fh, protocol=pickle.HIGHEST_PROTOCOL)
-            drawer = len(self._jobs) % len(self._job_fds)
-            os.write(self._job_fds[drawer], (path + "\n").encode())
+            os.write(self._job_fd, _record(self._jobs, path))
         except OSError as exc:  # the disk is full, or the process is gone (a closed pipe)
             self._local.append(("error", f"{function}: cannot hand it to the figure "
                                          f"process ({exc})"))
             return
-        self._jobs.append(drawer)
+        self._jobs += 1
 
     def finish(self) -> tuple[dict[str, Path], list[str]]:
         """Wait for every job; ``(files written, error messages)``.
@@ -123,8 +123,7 @@ class FigureWorker:
         """
         answers = self._local
         if self._pid is not None:
-            for fd in self._job_fds:
-                os.close(fd)
+            os.close(self._job_fd)
             try:
                 answers += self._answers()
             except BaseException:
@@ -147,27 +146,24 @@ class FigureWorker:
             return
         with contextlib.suppress(ProcessLookupError):
             os.kill(self._pid, signal.SIGTERM)
-        for fd in (*self._job_fds, *self._ans_fds):
+        for fd in (self._job_fd, *self._ans_fds):
             with contextlib.suppress(OSError):
                 os.close(fd)
         self._reap()
 
     def _answers(self) -> list[tuple[str, Any]]:
         """The answers of the jobs handed over, in the order they were submitted."""
-        by_drawer = []
-        for drawer, fd in enumerate(self._ans_fds):
-            got: list[tuple[str, Any]] = []
+        got: dict[int, tuple[str, Any]] = {}
+        for fd in self._ans_fds:  # each to its end: the drawer has left
             with os.fdopen(fd, "rb") as fh:
-                for _ in range(self._jobs.count(drawer)):
+                while True:
                     try:
-                        got.append(pickle.load(fh))
+                        index, answer = pickle.load(fh)
                     except (EOFError, pickle.UnpicklingError):
-                        got.append(("error", "the figure process ended before drawing "
-                                             "every figure"))
                         break
-            by_drawer.append(iter(got))
+                    got[index] = answer
         missing = ("error", "the figure process ended before drawing every figure")
-        return [next(by_drawer[d], missing) for d in self._jobs]
+        return [got.get(i, missing) for i in range(self._jobs)]
 
     def _reap(self) -> None:
         pid, self._pid = self._pid, None
@@ -216,11 +212,33 @@ def _drawers() -> int:
     return 2 if cores >= 2 else 1
 
 
-def _serve_all(pipes: list[tuple[int, int]]) -> int:
-    """The child: import the figure code, fork a drawer per further pipe, serve the first.
+#: bytes of a job on the queue: a write of at most PIPE_BUF bytes (4096 on Linux,
+#: 512 by POSIX) enters a pipe whole, so each read of a drawer takes one whole job
+RECORD = 512
 
-    The drawers forked after the import share its pages. Each is ended with
-    this process (SIGTERM) and waited for before it exits.
+
+def _record(index: int, path: str) -> bytes:
+    data = f"{index}\t{path}".encode()
+    if len(data) > RECORD:
+        raise OSError(f"the temporary file name {path!r} is longer than {RECORD - 8} bytes")
+    return data.ljust(RECORD, b"\0")
+
+
+def _next_job(job_fd: int) -> tuple[int, str] | None:
+    """``(index, path)`` of the next job on the queue, ``None`` once it is closed and empty."""
+    data = os.read(job_fd, RECORD)
+    if not data:
+        return None
+    index, _, path = data.rstrip(b"\0").decode().partition("\t")
+    return int(index), path
+
+
+def _serve_all(job_fd: int, ans_fds: list[int]) -> int:
+    """The child: import the figure code, fork a drawer per further answer pipe, draw.
+
+    Every drawer takes its jobs from the one queue ``job_fd`` as it becomes free.
+    The drawers forked after the import share its pages; each is ended with this
+    process (SIGTERM) and waited for before it exits.
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _terminate)
@@ -228,23 +246,21 @@ def _serve_all(pipes: list[tuple[int, int]]) -> int:
         from . import plots  # noqa: F401  (matplotlib, while the parent runs)
     drawers = []
     try:
-        for i, (job_fd, ans_fd) in enumerate(pipes[1:], start=1):
+        for i, ans_fd in enumerate(ans_fds[1:], start=1):
             pid = os.fork()
             if pid == 0:
                 code = 1
                 try:
-                    for k, fds in enumerate(pipes):
+                    for k, other in enumerate(ans_fds):
                         if k != i:
-                            for fd in fds:
-                                with contextlib.suppress(OSError):
-                                    os.close(fd)
+                            with contextlib.suppress(OSError):
+                                os.close(other)
                     code = _serve(job_fd, ans_fd)
                 finally:
                     os._exit(code)
             drawers.append(pid)
-            os.close(job_fd)
             os.close(ans_fd)
-        return _serve(*pipes[0])
+        return _serve(job_fd, ans_fds[0])
     except BaseException:
         for pid in drawers:
             with contextlib.suppress(ProcessLookupError):
@@ -257,10 +273,10 @@ def _serve_all(pipes: list[tuple[int, int]]) -> int:
 
 
 def _serve(job_fd: int, ans_fd: int) -> int:
-    """A drawer's loop: draw each job named on ``job_fd``, answer on ``ans_fd``."""
-    with os.fdopen(job_fd, "rb") as jobs, os.fdopen(ans_fd, "wb") as answers:
-        for line in jobs:
-            path = line.decode().rstrip("\n")
+    """A drawer's loop: draw each job it takes from the queue, answer on ``ans_fd``."""
+    with os.fdopen(ans_fd, "wb") as answers:
+        while (job := _next_job(job_fd)) is not None:
+            index, path = job
             function = kwargs = None  # the last job's data go before the next job's come
             try:
                 with open(path, "rb") as fh:
@@ -270,6 +286,6 @@ def _serve(job_fd: int, ans_fd: int) -> int:
                 answer: tuple[str, Any] = ("error", f"{type(exc).__name__}: {exc}")
             else:
                 answer = _draw(function, kwargs)
-            pickle.dump(answer, answers, protocol=pickle.HIGHEST_PROTOCOL)
+            pickle.dump((index, answer), answers, protocol=pickle.HIGHEST_PROTOCOL)
             answers.flush()
     return 0

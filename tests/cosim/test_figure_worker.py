@@ -211,25 +211,23 @@ def test_abort_ends_the_second_drawer_too(tmp_path, monkeypatch):
     def endless(out_dir):
         from rotorcosim.cosim.results import atomic_write
 
-        (out_dir / f"pid-{os.getpid()}").write_text("")
-        with atomic_write(out_dir / "never.png", "wb"):
+        with atomic_write(out_dir / f"never-{os.getpid()}.png", "wb"):
             time.sleep(60)
         return {}
 
     monkeypatch.setattr(plots, "endless", endless, raising=False)
-    monkeypatch.setattr(plots, "pid_job", _pid_job, raising=False)
     fw = FigureWorker(drawers=2)
     if not fw.forked:
         pytest.skip("fork is not available here")
-    (tmp_path / "first").mkdir()
-    fw.submit("pid_job", out_dir=tmp_path / "first")   # the first drawer
-    fw.submit("endless", out_dir=tmp_path)             # the second
+    fw.submit("endless", out_dir=tmp_path)   # one for each drawer: the first is busy
+    fw.submit("endless", out_dir=tmp_path)
     deadline = time.monotonic() + 30
-    while len(list(tmp_path.glob("*.tmp"))) == 0 and time.monotonic() < deadline:
+    while len(list(tmp_path.iterdir())) < 2 and time.monotonic() < deadline:
         time.sleep(0.02)
-    drawer = int(next(tmp_path.glob("pid-*")).name.split("-")[1])
-    assert drawer != fw._pid
+    pids = {int(p.name.split("-")[1].split(".")[0]) for p in tmp_path.iterdir()}
+    assert len(pids) == 2 and fw._pid in pids
+    (second,) = pids - {fw._pid}
     fw.abort()
     with pytest.raises(ProcessLookupError):
-        os.kill(drawer, 0)                                   # ended and reaped
-    assert not list(tmp_path.glob("*.tmp")) and not (tmp_path / "never.png").exists()
+        os.kill(second, 0)                                   # ended and reaped
+    assert list(tmp_path.iterdir()) == []                    # both temporary PNGs removed
