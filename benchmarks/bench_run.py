@@ -21,6 +21,12 @@ warm-up run first), repeated ``--repeat`` times; the medians are printed.
    alone (what the figure process imports before it can draw), both over the
    same base.
 
+Before measuring, the package's modules are byte-compiled for each interpreter
+measured (:func:`compile_package`), as an installed package has them: where
+``PYTHONDONTWRITEBYTECODE`` is set (as on the machines this was measured on), an
+editable checkout would otherwise compile every module of the package again on
+every run (50-75 ms of a fig9 run).
+
 Command::
 
     .venv/bin/python benchmarks/bench_run.py              # about 2 minutes on 2 cores
@@ -114,6 +120,19 @@ def child_phases(scenario: str, out: str) -> None:
     print(json.dumps({"rc": rc, "phases": spent}))
 
 
+_PACKAGES = ("rotorcosim", "rotorcosim.models", "rotorcosim.fmus", "rotorcosim.cosim",
+             "rotorcosim.optimization", "rotorcosim.studies")
+
+
+def compile_package(python: str) -> None:
+    """Write the bytecode of the rotorcosim package that ``python`` imports."""
+    code = ("import compileall, importlib, sys\n"
+            f"dirs = {{p for n in {_PACKAGES!r} for p in importlib.import_module(n).__path__}}\n"
+            "sys.exit(0 if all(compileall.compile_dir(d, quiet=1) for d in sorted(dirs)) "
+            "else 1)\n")
+    subprocess.run([python, "-c", code], check=True)
+
+
 def _phases(scenario: str, folder: Path, python: str = sys.executable) -> dict:
     out = subprocess.run([python, __file__, "--child", scenario, str(folder / "out")],
                          capture_output=True, text=True, check=True)
@@ -198,6 +217,8 @@ def main(argv=None) -> int:
         files = {"100 steps": fig9_file(folder, 1e-3), "0.3 s": fig9_file(folder, 0.3),
                  "1.2 s": fig9_file(folder, 1.2)}
         cmds = {k: [str(Path(py).with_name("rotorcosim")), "run"] for k, py in pythons.items()}
+        for py in pythons.values():
+            compile_package(py)
         for cmd in cmds.values():
             _process(cmd + [str(files["100 steps"]), "--out", str(folder / "warm"), "-q"])
         print(f"machine load (uptime): {os.getloadavg()}; cores: {os.cpu_count()}")
