@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import io
 import json
 import math
 import os
@@ -43,6 +44,8 @@ from pathlib import Path
 from typing import Any, Iterator, Mapping
 
 import numpy as np
+
+from .csvtext import write_rows as _write_rows
 
 __all__ = ["Results", "atomic_write", "write_csv", "write_csv_aside", "write_hdf5", "write_summary",
            "read_csv", "read_hdf5", "signal_statistics", "amplitude_spectrum",
@@ -232,36 +235,29 @@ def _atomic_path(path: Path) -> Iterator[Path]:
 CSV_BLOCK = 8192
 
 
-def _csv_rows(time, values) -> str:
-    """CSV text of rows ``time[i], values[i, :]``: each number as ``repr(float)``.
-
-    The shortest text that reads back to the same double; numpy converts the
-    block to Python floats at once and the formatting runs in C (``repr``
-    mapped over each row), so a block costs a fraction of formatting value
-    by value. Bytes are those of ``csv.writer`` on
-    ``repr(float(v))`` strings (none needs quoting).
-    """
-    rows = np.column_stack((np.asarray(time, dtype=float),
-                            np.asarray(values, dtype=float))).tolist()
-    return "".join([",".join(map(repr, row)) + "\n" for row in rows])
+def _csv_header(names: tuple[str, ...]) -> bytes:
+    """The header line of ``results.csv``: ``time`` and the names (``csv.writer``, UTF-8)."""
+    fh = io.StringIO()
+    csv.writer(fh, lineterminator="\n").writerow(("time",) + tuple(names))
+    return fh.getvalue().encode("utf-8")
 
 
 def _write_csv_blocks(fh, time, values) -> None:
     for i in range(0, len(time), CSV_BLOCK):
-        fh.write(_csv_rows(time[i:i + CSV_BLOCK], values[i:i + CSV_BLOCK]))
+        _write_rows(fh, time[i:i + CSV_BLOCK], values[i:i + CSV_BLOCK])
 
 
 def write_csv(results: Results, path: str | os.PathLike) -> None:
     """``time`` then one column per signal, full double precision (``repr``), in row blocks.
 
     The rows are taken block by block (:meth:`Results.blocks`): results kept
-    on disk are never loaded whole.
+    on disk are never loaded whole. Each block is formatted in C with the
+    bytes of ``repr`` (:mod:`.csvtext`).
     """
-    with atomic_write(path) as fh:
-        w = csv.writer(fh, lineterminator="\n")
-        w.writerow(("time",) + results.names)
+    with atomic_write(path, "wb") as fh:
+        fh.write(_csv_header(results.names))
         for time, values in results.blocks(CSV_BLOCK):
-            fh.write(_csv_rows(time, values))
+            _write_rows(fh, time, values)
 
 
 class CsvWrite:
@@ -458,9 +454,8 @@ class CsvStream(StreamWriter):
     """
 
     def _open(self) -> None:
-        self._fh = open(self.tmp, "w", newline="", encoding="utf-8")
-        self._w = csv.writer(self._fh, lineterminator="\n")
-        self._w.writerow(("time",) + self.names)
+        self._fh = open(self.tmp, "wb")
+        self._fh.write(_csv_header(self.names))
 
     def _append(self, time, values):
         _write_csv_blocks(self._fh, time, values)

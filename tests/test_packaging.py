@@ -45,6 +45,7 @@ def test_wheel_has_only_the_rotorcosim_namespace(wheel):
     assert "rotorcosim/fmus/c/fmi2_wrapper.c" in names
     assert "rotorcosim/models/data/table1.toml" in names
     assert "rotorcosim/cosim/engine/c/fastloop.c" in names
+    assert "rotorcosim/cosim/c/csvtext.c" in names
     assert "rotorcosim/studies/scenarios/fig9.toml" in names
 
 

@@ -9,13 +9,9 @@ Public names are re-exported by :mod:`rotorcosim.cosim.engine.fastpath`.
 from __future__ import annotations
 
 import ctypes
-import hashlib
-import os
-import shutil
-import subprocess
-import sys
-import tempfile
 from pathlib import Path
+
+from .. import clib
 
 __all__ = [
     "FastPathError", "FastPathSpecError", "library_path", "load_library",
@@ -54,13 +50,6 @@ _CFLAGS = ("-O2", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-Wall")
 _lib: list[ctypes.CDLL] = []
 
 
-def _compiler() -> str:
-    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
-    if not cc:
-        raise FastPathError("no C compiler found for the fast path: install gcc (or set CC)")
-    return cc
-
-
 def _fmi_header_dir() -> Path:
     import fmpy
 
@@ -76,48 +65,20 @@ def library_path(*, rebuild: bool = False) -> Path:
 
     The library is cached under ``rotorcosim.fmus.cache_dir() / "fastloop"``,
     keyed by the SHA-256 of its sources, the FMI headers, the compiler and
-    the flags.
+    the flags (:func:`rotorcosim.cosim.clib.library_path`).
 
     Example
     -------
     >>> library_path().suffix   # doctest: +SKIP
     '.so'
     """
-    from ...fmus import cache_dir
-    from ...fmus.cache import build_lock
-
-    cc = _compiler()
     hdr = _fmi_header_dir()
-    h = hashlib.sha256()
-    for text in ([(_C_DIR / s).read_text() for s in _SOURCES]
-                 + [(hdr / s).read_text() for s in _FMI_HEADERS]
-                 + [cc, " ".join(_CFLAGS), sys.platform]):
-        h.update(text.encode())
-        h.update(b"\0")
-    key = h.hexdigest()[:20]
-    target = cache_dir() / "fastloop" / key / "fastloop.so"
-    if target.exists() and not rebuild:
-        return target
-    with build_lock(target):
-        if target.exists() and not rebuild:  # built meanwhile by another process
-            return target
-        _compile_library(cc, hdr, target)
-    return target
-
-
-def _compile_library(cc: str, hdr: Path, target: Path) -> None:
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix="fastloop.", suffix=".so.tmp")
-    os.close(fd)
-    cmd = [cc, *_CFLAGS, "-I", str(_C_DIR), "-I", str(hdr), "-o", tmp,
-           str(_C_DIR / "fastloop.c"), str(_C_DIR / "fmi3_shim.c")]
+    sources = [_C_DIR / s for s in _SOURCES] + [hdr / s for s in _FMI_HEADERS]
     try:
-        proc = subprocess.run(cmd, capture_output=True, text=True)
-        if proc.returncode != 0:
-            raise FastPathError(f"compiling the fast path failed ({cc}):\n"
-                                f"{proc.stderr.strip()[-4000:]}")
-        os.replace(tmp, target)
-    finally:
-        Path(tmp).unlink(missing_ok=True)
+        return clib.library_path("fastloop", sources, flags=_CFLAGS, purpose="the fast path",
+                                 rebuild=rebuild)
+    except clib.CompileError as exc:
+        raise FastPathError(str(exc)) from exc
 
 
 def load_library() -> ctypes.CDLL:

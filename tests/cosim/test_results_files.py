@@ -132,14 +132,15 @@ def big_results(n=2000):
 def test_interrupted_csv_write_leaves_no_file(tmp_path, monkeypatch):
     path = tmp_path / "results.csv"
     calls = {"n": 0}
-    real_repr = repr
+    real_write_rows = results_mod._write_rows
 
-    def flaky(x):
+    def flaky(fh, time, values):  # blocks written, then an interrupt
         calls["n"] += 1
-        if calls["n"] > 3000:
+        if calls["n"] > 2:
             raise KeyboardInterrupt
-        return real_repr(x)
-    monkeypatch.setattr(results_mod, "repr", flaky, raising=False)
+        real_write_rows(fh, time, values)
+    monkeypatch.setattr(results_mod, "CSV_BLOCK", 500)
+    monkeypatch.setattr(results_mod, "_write_rows", flaky)
     with pytest.raises(KeyboardInterrupt):
         write_csv(big_results(), path)
     assert not path.exists()
