@@ -37,8 +37,8 @@ __all__ = ["csv_rows", "fast_rows", "repr_rows", "unavailable", "write_rows"]
 
 _SOURCE = Path(__file__).parent / "c" / "csvtext.c"
 _CFLAGS = ("-O2", "-fPIC", "-shared", "-std=c99", "-Wall")
-_VERSION = 1  # RC_CSVTEXT_VERSION of c/csvtext.c
-#: the loaded formatter, once per process: {"dumps", "option", "rows", "capacity"} or {"reason"}
+#: the formatter, loaded once per process: orjson's ``dumps``, ``option`` and ``error``
+#: and the C functions ``rows`` and ``capacity``; or ``reason``, why it cannot be had
 _formatter: dict = {}
 
 
@@ -55,10 +55,6 @@ def _load() -> dict:
 
         lib = ctypes.CDLL(str(clib.library_path("csvtext", (_SOURCE,), flags=_CFLAGS,
                                                 purpose="the CSV formatter")))
-        lib.rc_csvtext_version.restype = ctypes.c_int
-        if lib.rc_csvtext_version() != _VERSION:
-            raise OSError(f"{_SOURCE.name}: version {lib.rc_csvtext_version()}, "
-                          f"expected {_VERSION}")
         rows, capacity = lib.rc_csv_rows, lib.rc_csv_capacity
         rows.argtypes = [ctypes.c_char_p, ctypes.c_int64, ctypes.c_void_p]
         rows.restype = capacity.restype = ctypes.c_int64

@@ -17,10 +17,6 @@
 #include <stdint.h>
 #include <string.h>
 
-#define RC_CSVTEXT_VERSION 1
-
-int rc_csvtext_version(void) { return RC_CSVTEXT_VERSION; }
-
 /* Bytes that end the digits of a number: ',' and ']' end it, 'e' starts its exponent. */
 static unsigned char stops[256] = {[','] = 1, [']'] = 1, ['e'] = 1};
 
