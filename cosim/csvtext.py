@@ -37,6 +37,11 @@ __all__ = ["csv_rows", "fast_rows", "repr_rows", "unavailable", "write_rows"]
 
 _SOURCE = Path(__file__).parent / "c" / "csvtext.c"
 _CFLAGS = ("-O2", "-fPIC", "-shared", "-std=c99", "-Wall")
+#: numbers of every notation orjson writes: loading checks that they come out as repr writes them
+_PROBE = np.array([[1e-5, 3.0000000000000004e-05, -1.5e-05, 9.999999999999999e-05, 1e-4,
+                    -0.0001234, 1e-6, 1.5e-07, 9.99e-10, 1e-10],
+                   [1e16, -1.2345e+300, 1234567890123456.0, 1.0, -0.0, 0.0, 5e-324,
+                    1.7976931348623157e308, 0.1, 2.5e-300]])
 #: the formatter, loaded once per process: orjson's ``dumps``, ``option`` and ``error``
 #: and the C functions ``rows`` and ``capacity``; or ``reason``, why it cannot be had
 _formatter: dict = {}
@@ -59,11 +64,26 @@ def _load() -> dict:
         rows.argtypes = [ctypes.c_char_p, ctypes.c_int64, ctypes.c_void_p]
         rows.restype = capacity.restype = ctypes.c_int64
         capacity.argtypes = [ctypes.c_int64]
-        _formatter.update(dumps=orjson.dumps, option=orjson.OPT_SERIALIZE_NUMPY,
-                          error=orjson.JSONEncodeError, rows=rows, capacity=capacity)
+        parts = dict(dumps=orjson.dumps, option=orjson.OPT_SERIALIZE_NUMPY,
+                     error=orjson.JSONEncodeError, rows=rows, capacity=capacity)
+        if _c_rows(parts, _PROBE) != repr_rows(_PROBE).encode("ascii"):
+            raise ImportError(f"orjson {getattr(orjson, '__version__', '?')} writes numbers "
+                              "in a notation this formatter does not rewrite to repr's")
+        _formatter.update(parts)
     except (ImportError, OSError, RuntimeError) as exc:  # clib.CompileError is a RuntimeError
         _formatter["reason"] = f"{type(exc).__name__}: {exc}"
     return _formatter
+
+
+def _c_rows(f: dict, table: np.ndarray) -> memoryview | None:
+    """The C formatter's text of a finite ``table`` (None: orjson or the C pass refused it)."""
+    try:
+        text = f["dumps"](np.ascontiguousarray(table, dtype=np.float64), option=f["option"])
+    except f["error"]:
+        return None
+    out = np.empty(f["capacity"](len(text)), dtype=np.uint8)
+    n = f["rows"](text, len(text), out.ctypes.data)
+    return None if n < 0 else memoryview(out)[:n]
 
 
 def unavailable() -> str | None:
@@ -87,13 +107,7 @@ def fast_rows(table: np.ndarray) -> memoryview | None:
     f = _load()
     if "reason" in f or not len(table) or not np.isfinite(table).all():
         return None
-    try:
-        text = f["dumps"](np.ascontiguousarray(table, dtype=np.float64), option=f["option"])
-    except f["error"]:
-        return None
-    out = np.empty(f["capacity"](len(text)), dtype=np.uint8)
-    n = f["rows"](text, len(text), out.ctypes.data)
-    return None if n < 0 else memoryview(out)[:n]
+    return _c_rows(f, table)
 
 
 def repr_rows(table: np.ndarray) -> str:

@@ -3,6 +3,7 @@
 import os
 import subprocess
 import sys
+import types
 
 import numpy as np
 import pytest
@@ -126,6 +127,15 @@ def no_formatter(monkeypatch, tmp_path):
             monkeypatch.setenv("CC", str(tmp_path / "no-such-cc"))
         elif kind == "no orjson":
             monkeypatch.setitem(sys.modules, "orjson", None)
+        elif kind == "another notation":  # an orjson that writes 1e-6 as 0.000001
+            import orjson
+
+            def dumps(a, option):
+                return orjson.dumps(a, option=option).replace(b"1e-6", b"0.000001")
+            other = types.SimpleNamespace(dumps=dumps, __version__="0.test",
+                                          OPT_SERIALIZE_NUMPY=orjson.OPT_SERIALIZE_NUMPY,
+                                          JSONEncodeError=orjson.JSONEncodeError)
+            monkeypatch.setitem(sys.modules, "orjson", other)
 
     return how
 
@@ -134,6 +144,7 @@ def no_formatter(monkeypatch, tmp_path):
     ("no compiler", "no C compiler found for the CSV formatter"),
     ("broken compiler", "compiling the CSV formatter failed"),
     ("no orjson", "import of orjson halted"),
+    ("another notation", "orjson 0.test writes numbers in a notation"),
 ])
 def test_without_the_formatter_the_file_is_the_same(tmp_path, no_formatter, kind, reason):
     r = finite_results()
