@@ -202,6 +202,9 @@ class _PiecewiseLine(Line2D):
         corners = self.get_data()
         try:
             for lo in range(0, self._n - 1, self._piece):
+                if lo:  # the last piece's points (and their path) go before the next come
+                    self.set_data(*corners)
+                    self.recache(always=True)
                 self.set_data(*self._read(lo, min(lo + self._piece + 1, self._n)))
                 super().draw(renderer)
         finally:
