@@ -153,11 +153,17 @@ def _process(cmd: list[str]) -> tuple[float, float, float]:
     return wall, usage.ru_maxrss / 1024.0, usage.ru_utime + usage.ru_stime
 
 
-def fig9_file(folder: Path, stop: float) -> Path:
-    """The builtin fig9 scenario with ``stop_time`` replaced (no event beyond it)."""
-    from rotorcosim.cosim.loading import load_scenario
+def fig9_file(folder: Path, stop: float, python: str = sys.executable,
+              label: str = "this") -> Path:
+    """The builtin fig9 scenario of ``python``'s checkout with ``stop_time`` replaced.
 
-    text = load_scenario("fig9").text
+    Each checkout runs its own fig9 (its build options may differ); the event at
+    0.15 s is left out of a run that ends before it.
+    """
+    text = subprocess.run(
+        [python, "-c", "from rotorcosim.cosim.loading import load_scenario; "
+                       "print(load_scenario('fig9').text, end='')"],
+        capture_output=True, text=True, check=True).stdout
     text, n = re.subn(r"(?m)^stop_time = .*$", f"stop_time = {stop!r}", text)
     if n != 1:
         raise RuntimeError("fig9.toml: expected one 'stop_time =' line")
@@ -165,7 +171,7 @@ def fig9_file(folder: Path, stop: float) -> Path:
         text, n = re.subn(r"(?m)^\[\[events\]\]\ntime = .*\nset = .*\n", "", text)
         if n != 1:
             raise RuntimeError("fig9.toml: expected one [[events]] table (time, set)")
-    path = folder / f"fig9_{stop:g}.toml"
+    path = folder / f"fig9_{label}_{stop:g}.toml"
     path.write_text(text)
     return path
 
@@ -214,13 +220,15 @@ def main(argv=None) -> int:
         pythons["other"] = args.other
     with tempfile.TemporaryDirectory(prefix="bench-run-") as tmp:
         folder = Path(tmp)
-        files = {"100 steps": fig9_file(folder, 1e-3), "0.3 s": fig9_file(folder, 0.3),
-                 "1.2 s": fig9_file(folder, 1.2)}
+        runs_of = {k: {"100 steps": fig9_file(folder, 1e-3, py, k),
+                       "0.3 s": fig9_file(folder, 0.3, py, k),
+                       "1.2 s": fig9_file(folder, 1.2, py, k)} for k, py in pythons.items()}
         cmds = {k: [str(Path(py).with_name("rotorcosim")), "run"] for k, py in pythons.items()}
         for py in pythons.values():
             compile_package(py)
-        for cmd in cmds.values():
-            _process(cmd + [str(files["100 steps"]), "--out", str(folder / "warm"), "-q"])
+        for label, cmd in cmds.items():
+            _process(cmd + [str(runs_of[label]["100 steps"]), "--out", str(folder / "warm"),
+                            "-q"])
         print(f"machine load (uptime): {os.getloadavg()}; cores: {os.cpu_count()}")
         for label, py in pythons.items():
             print(f"  {label}: {py}")
@@ -236,17 +244,17 @@ def main(argv=None) -> int:
                 total = statistics.median(sum(r.values()) for r in rs)
                 print(f"  {scn + ' (' + label + ')':<22}"
                       + "".join(f"{med[p]:9.3f}" for p in PHASES) + f"{total:9.3f}")
-        samples = {k: {s: [] for s in ("base", *files)} for k in pythons}
+        samples = {k: {s: [] for s in ("base", *runs_of[k])} for k in pythons}
         samples["this"].update({"100 steps, --no-plots": [], "import matplotlib": []})
         for _ in range(args.repeat):  # interleaved, so slow spells of the machine hit all
             for label in pythons:
                 samples[label]["base"].append(
                     _process([sys.executable, "-c", "import numpy, fmpy"]))
-                for name, path in files.items():
+                for name, path in runs_of[label].items():
                     samples[label][name].append(_process(
                         cmds[label] + [str(path), "--out", str(folder / "o"), "-q"]))
             samples["this"]["100 steps, --no-plots"].append(_process(
-                cmds["this"] + [str(files["100 steps"]), "--out", str(folder / "o"), "-q",
+                cmds["this"] + [str(runs_of["this"]["100 steps"]), "--out", str(folder / "o"), "-q",
                                 "--no-plots"]))
             samples["this"]["import matplotlib"].append(_process(
                 [sys.executable, "-c",
