@@ -244,6 +244,7 @@ def _serve_all(job_fd: int, ans_fds: list[int]) -> int:
     signal.signal(signal.SIGTERM, _terminate)
     with contextlib.suppress(Exception):  # an import error is reported by each job
         from . import plots  # noqa: F401  (matplotlib, while the parent runs)
+        from . import scenario, stored  # noqa: F401  (what a run's jobs unpickle to)
     drawers = []
     try:
         for i, ans_fd in enumerate(ans_fds[1:], start=1):

@@ -413,8 +413,10 @@ def _write_files(scn: Scenario, rf: RunFolder, results: Results, streamed, hook,
     csv_job = None
     plotting = plots and scn.plots is not None
     spooled = isinstance(results, SpooledResults)
-    if plotting and spooled:  # drawn from the spool while the files are written
-        _submit_run_figures(worker, results, scn, out)
+    # the figures read the spool (without the run's metadata: the drawers need only rows)
+    drawn_from = results.rows_only() if spooled else None
+    if plotting and spooled:  # drawn while the files are written
+        _submit_run_figures(worker, drawn_from, scn, out)
     if streamed is None:  # the rows are in the spool (or in memory: the reference)
         csv_job = write_csv_aside(results, files["csv"])  # formatted on another core
         jobs.append(csv_job)
@@ -442,14 +444,16 @@ def _write_files(scn: Scenario, rf: RunFolder, results: Results, streamed, hook,
         # post-processing reads the columns it needs (from the spool, else from results.h5),
         # never every row; the figure process reads them itself
         rows = results if spooled else _stored(files["hdf5"], results)
+        if drawn_from is None:
+            drawn_from = rows
         if plotting and not spooled:  # drawn while the summary is computed
-            _submit_run_figures(worker, rows, scn, out)
+            _submit_run_figures(worker, drawn_from, scn, out)
         if hook is not None:
             figures = _run_hook(scn, hook, rows, out, summary, final=rf.target, plots=plots)
         if plotting:
             if len(rows) > 1 and scn.plots.force is not None:
-                worker.submit("spectrum_figures_of", results=rows, spec=scn.plots, out_dir=out,
-                              spectrum=figures.get("spectrum"))
+                worker.submit("spectrum_figures_of", results=drawn_from, spec=scn.plots,
+                              out_dir=out, spectrum=figures.get("spectrum"))
             drawn, errors = worker.finish()
             files.update(drawn)
             if errors:  # a figure must not lose the results

@@ -172,6 +172,14 @@ class SpooledResults(_DiskResults):
     def _read(self, j: int, lo: int, hi: int) -> np.ndarray:
         return self.spool.read(j, lo, hi)
 
+    def rows_only(self) -> "SpooledResults":
+        """The same rows without the run's metadata and report.
+
+        What a figure drawn in another process needs: it pickles to the spool's
+        place and the column names, and unpickles without importing the engine.
+        """
+        return SpooledResults(self.spool, partial=self.partial, error=self.error)
+
 
 class StoredResults(_DiskResults):
     """A ``results.h5`` as :class:`Results` whose columns are read when asked for.
