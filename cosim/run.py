@@ -413,9 +413,10 @@ def _write_files(scn: Scenario, rf: RunFolder, results: Results, streamed, hook,
     csv_job = None
     plotting = plots and scn.plots is not None
     spooled = isinstance(results, SpooledResults)
-    # the figures read the spool (without the run's metadata: the drawers need only rows)
+    # the drawers read the rows from the spool (without the run's metadata, which they do
+    # not use), drawing while the files are written; else from results.h5, once written
     drawn_from = results.rows_only() if spooled else None
-    if plotting and spooled:  # drawn while the files are written
+    if plotting and spooled:
         _submit_run_figures(worker, drawn_from, scn, out)
     if streamed is None:  # the rows are in the spool (or in memory: the reference)
         csv_job = write_csv_aside(results, files["csv"])  # formatted on another core
@@ -444,10 +445,10 @@ def _write_files(scn: Scenario, rf: RunFolder, results: Results, streamed, hook,
         # post-processing reads the columns it needs (from the spool, else from results.h5),
         # never every row; the figure process reads them itself
         rows = results if spooled else _stored(files["hdf5"], results)
-        if drawn_from is None:
+        if not spooled:
             drawn_from = rows
-        if plotting and not spooled:  # drawn while the summary is computed
-            _submit_run_figures(worker, drawn_from, scn, out)
+            if plotting:  # drawn while the summary is computed
+                _submit_run_figures(worker, rows, scn, out)
         if hook is not None:
             figures = _run_hook(scn, hook, rows, out, summary, final=rf.target, plots=plots)
         if plotting:
