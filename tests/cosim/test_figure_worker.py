@@ -231,3 +231,12 @@ def test_abort_ends_the_second_drawer_too(tmp_path, monkeypatch):
     with pytest.raises(ProcessLookupError):
         os.kill(second, 0)                                   # ended and reaped
     assert list(tmp_path.iterdir()) == []                    # both temporary PNGs removed
+
+
+def test_one_drawer_where_one_core_is_free(monkeypatch):
+    from rotorcosim.cosim import figure_worker
+
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0}, raising=False)
+    assert figure_worker._drawers() == 1
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 1, 2}, raising=False)
+    assert figure_worker._drawers() == 2
