@@ -10,9 +10,10 @@ Builds every builtin component into an empty cache (cold), then a second time
 the Jeffcott FMU through fmpy's ``FMU2Slave`` (median over repeats). Then the
 CPU time of one ``doStep`` (h = 10 us) of every builtin FMU at its start state
 with its inputs zero (default build: 10 RK4 substeps), and of the three fig9
-FMUs with the build options of the builtin fig9 scenario; the TDB out of contact (rotor at 20 % of the
-clearance) and in contact (pressed 5 um into the ring), where its contact
-law is skipped and evaluated (``ComponentBuilder.dormant``).
+FMUs with the build options of the builtin fig9 scenario; the TDB out of
+contact (rotor at 20 % of the clearance) and in contact (pressed 5 um into the
+ring), where its contact law is skipped and evaluated
+(``ComponentBuilder.dormant``).
 """
 
 from __future__ import annotations

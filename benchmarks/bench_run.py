@@ -254,8 +254,8 @@ def main(argv=None) -> int:
                     samples[label][name].append(_process(
                         cmds[label] + [str(path), "--out", str(folder / "o"), "-q"]))
             samples["this"]["100 steps, --no-plots"].append(_process(
-                cmds["this"] + [str(runs_of["this"]["100 steps"]), "--out", str(folder / "o"), "-q",
-                                "--no-plots"]))
+                cmds["this"] + [str(runs_of["this"]["100 steps"]), "--out", str(folder / "o"),
+                                "-q", "--no-plots"]))
             samples["this"]["import matplotlib"].append(_process(
                 [sys.executable, "-c",
                  "import matplotlib.figure, matplotlib.backends.backend_agg"]))

@@ -7,24 +7,26 @@ child imports :mod:`~rotorcosim.cosim.plots` (and so matplotlib) while the
 parent sets up and runs the co-simulation, then draws each job the parent
 hands it (:meth:`FigureWorker.submit`, a function of :mod:`.plots` and its
 keyword arguments) while the parent writes the results and computes the
-summary. Where two cores are free the child forks a second drawer as soon as it
-has imported matplotlib (sharing its pages): both take jobs from one queue as
-they become free, so that two figures are drawn at a time once the data exist. Each PNG is written
-atomically (a temporary file renamed into place); :meth:`FigureWorker.finish`
-returns only when every job submitted is complete or has failed (their answers
-in the order submitted), so no figure is written after it.
+summary. Where two cores are free the child forks a second drawer as soon as
+it has imported matplotlib (sharing its pages): both take jobs from one queue
+as they become free, so that two figures are drawn at a time once the data
+exist. Each PNG is written atomically (a temporary file renamed into place);
+:meth:`FigureWorker.finish` returns only when every job submitted is complete
+or has failed (their answers in the order submitted), so no figure is written
+after it.
 
-The arguments of a job go through a temporary file (a pipe could fill and block the
-parent while the child still imports), named on the job pipe in a fixed-size record
-that enters the pipe whole, so that each drawer's read takes one job; a run hands over
-its results as a view of the rows on disk
-(:class:`~rotorcosim.cosim.stored.SpooledResults`), and the child reads the columns
-each figure needs a block at a time, not the whole run. Each drawer
+The arguments of a job go through a temporary file (a pipe could fill and
+block the parent while the child still imports), named on the job pipe in a
+fixed-size record that enters the pipe whole, so that each drawer's read takes
+one job; a run hands over its results as a view of the rows on disk
+(:class:`~rotorcosim.cosim.stored.SpooledResults`), and the drawers read the
+columns each figure needs a block at a time, not the whole run. Each drawer
 answers each job it took on its own pipe with the files it wrote or its error.
 The drawers ignore SIGINT (an interrupt stops the run, the parent decides what
-to keep) and end on SIGTERM (:meth:`FigureWorker.abort`, which the child passes
-on to the second drawer and waits for) leaving no temporary file behind. Where ``fork`` is not available, or other threads run
-in the process, jobs are drawn in the calling process at :meth:`submit`.
+to keep) and end on SIGTERM (:meth:`FigureWorker.abort`, which the child
+passes on to the second drawer and waits for) leaving no temporary file
+behind. Where ``fork`` is not available, or other threads run in the process,
+jobs are drawn in the calling process at :meth:`submit`.
 
 Example
 -------

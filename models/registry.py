@@ -63,8 +63,8 @@ def builtin_component(name: str, **options) -> Component:
 
 #: keywords of :func:`rotorcosim.fmus.build_fmu`; other ``build`` options of a
 #: scenario component are options of the builtin model's factory
-BUILD_KEYWORDS = ("method", "n_substeps", "max_step", "quiet_substeps", "default_step", "use_cache",
-                  "fmi_version")
+BUILD_KEYWORDS = ("method", "n_substeps", "max_step", "quiet_substeps", "default_step",
+                  "use_cache", "fmi_version")
 
 
 def split_build_options(options) -> tuple[dict, dict]:

@@ -30,7 +30,8 @@ def test_every_command_is_still_there_without_one_named():
 
 
 def _entry(args, tmp_path):
-    code = f"import sys\nsys.argv = ['rotorcosim'] + {args!r}\nfrom rotorcosim.studies.cli import entry\nentry()\n"
+    code = (f"import sys\nsys.argv = ['rotorcosim'] + {args!r}\n"
+            "from rotorcosim.studies.cli import entry\nentry()\n")
     return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           cwd=tmp_path)
 
