@@ -189,11 +189,12 @@ def build_fmu(
                         max_step=max_step or 0.0, quiet_substeps=quiet_substeps or 0)
         if fmi_version == 3:
             md = model_description_xml3(component, token=guid, model_identifier=mid,
-                                        n_substeps=n_substeps, default_step=default_step)
+                                        n_substeps=n_substeps, default_step=default_step,
+                                        quiet_substeps=quiet_substeps)
         else:
             md = model_description_xml(component, guid=guid, model_identifier=mid,
                                        source_files=sources, n_substeps=n_substeps,
-                                       default_step=default_step)
+                                       default_step=default_step, quiet_substeps=quiet_substeps)
         return code, md
 
     try:

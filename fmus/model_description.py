@@ -11,7 +11,8 @@ from ..models.component import Component
 from .structure import output_dependencies
 from .units import parse_unit
 
-__all__ = ["model_description_xml", "VariableLayout", "unit_definitions", "log_categories"]
+__all__ = ["model_description_xml", "VariableLayout", "unit_definitions", "log_categories",
+           "substeps_description"]
 
 
 @dataclass(frozen=True)
@@ -72,9 +73,26 @@ def log_categories(root) -> None:
         ET.SubElement(lc, "Category", {"name": name, "description": desc})
 
 
+def substeps_description(component: Component, quiet_substeps: int | None) -> str:
+    """The description of the ``n_substeps`` parameter, saying what a quiet step does.
+
+    Example
+    -------
+    >>> from rotorcosim.models.jeffcott import jeffcott
+    >>> substeps_description(jeffcott(), 1)   # no dormant law: no quiet step
+    'integrator substeps per communication step'
+    """
+    text = "integrator substeps per communication step"
+    if quiet_substeps and component.f_quiet is not None:
+        text += (f"; while every dormant law (contact) stays dormant, {int(quiet_substeps)} "
+                 "RK4 step(s) per communication step instead")
+    return text
+
+
 def model_description_xml(component: Component, *, guid: str, model_identifier: str,
                           source_files: list[str], n_substeps: int,
-                          default_step: float | None = None) -> str:
+                          default_step: float | None = None,
+                          quiet_substeps: int | None = None) -> str:
     """The XML text. ``guid`` may be a placeholder while hashing the content."""
     c = component
     lay = VariableLayout(c)
@@ -162,7 +180,7 @@ def model_description_xml(component: Component, *, guid: str, model_identifier: 
         dstate_index.append(var(s.name, lay.vr_xd + k, "local", "discrete", "exact",
                                 s.description or "discrete state", real(s.unit, s.start)))
     var("n_substeps", 0, "parameter", "fixed", "exact",
-        "integrator substeps per communication step", {"start": str(int(n_substeps)), "min": "1"},
+        substeps_description(c, quiet_substeps), {"start": str(int(n_substeps)), "min": "1"},
         tag="Integer")
 
     _model_structure(root, c, input_index, output_index,

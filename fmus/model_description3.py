@@ -30,7 +30,8 @@ from dataclasses import replace
 
 from .. import __version__
 from ..models.component import Component
-from .model_description import VariableLayout, _fmt, log_categories, unit_definitions
+from .model_description import (VariableLayout, _fmt, log_categories, substeps_description,
+                                unit_definitions)
 from .structure import output_dependencies
 from .units import parse_unit
 
@@ -82,7 +83,7 @@ def _float64(mv, name, vr, causality, variability, *, initial=None, desc="", uni
     ET.SubElement(mv, "Float64", attrs)
 
 
-def _variables(root, c: Component, n_substeps: int) -> None:
+def _variables(root, c: Component, n_substeps: int, quiet_substeps: int | None) -> None:
     lay = VariableLayout(c)
     n_real = lay.vr_xd + c.n_xd
     mv = ET.SubElement(root, "ModelVariables")
@@ -108,7 +109,7 @@ def _variables(root, c: Component, n_substeps: int) -> None:
                  desc=s.description or "discrete state", unit=s.unit, start=s.start)
     ET.SubElement(mv, "Int32", {"name": "n_substeps", "valueReference": str(n_real),
                                 "causality": "parameter", "variability": "fixed",
-                                "description": "integrator substeps per communication step",
+                                "description": substeps_description(c, quiet_substeps),
                                 "min": "1", "start": str(int(n_substeps))})
 
 
@@ -128,7 +129,8 @@ def _model_structure(root, c: Component) -> None:
 
 
 def model_description_xml3(component: Component, *, token: str, model_identifier: str,
-                           n_substeps: int, default_step: float | None = None) -> str:
+                           n_substeps: int, default_step: float | None = None,
+                           quiet_substeps: int | None = None) -> str:
     """The XML text; ``token`` (the instantiation token) may be a placeholder while hashing."""
     c = component
     root = ET.Element("fmiModelDescription", {
@@ -164,7 +166,7 @@ def model_description_xml3(component: Component, *, token: str, model_identifier
     if default_step:
         de["stepSize"] = _fmt(default_step)
     ET.SubElement(root, "DefaultExperiment", de)
-    _variables(root, c, n_substeps)
+    _variables(root, c, n_substeps, quiet_substeps)
     _model_structure(root, c)
     ET.indent(root)
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"

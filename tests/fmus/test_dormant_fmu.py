@@ -85,3 +85,20 @@ def test_quiet_substeps_must_be_a_positive_integer(tmp_path, bad):
     with pytest.raises(BuildError, match=r"bouncer: quiet_substeps must be an integer >= 1, "
                                          r"found " + repr(bad).replace(".", r"\.")):
         build_fmu(bouncer(), tmp_path, quiet_substeps=bad)
+
+
+@pytest.mark.parametrize("fmi_version", [2, 3])
+def test_the_model_description_says_what_the_quiet_step_does(tmp_path, fmi_version):
+    from fmpy import read_model_description
+
+    def described(fmu):
+        md = read_model_description(str(fmu))
+        return next(v.description for v in md.modelVariables if v.name == "n_substeps")
+
+    plain = build_fmu(bouncer(), tmp_path / "p", n_substeps=10, fmi_version=fmi_version)
+    quiet = build_fmu(bouncer(), tmp_path / "q", n_substeps=10, quiet_substeps=2,
+                      fmi_version=fmi_version)
+    assert described(plain) == "integrator substeps per communication step"
+    assert described(quiet) == ("integrator substeps per communication step; while every "
+                                "dormant law (contact) stays dormant, 2 RK4 step(s) per "
+                                "communication step instead")
