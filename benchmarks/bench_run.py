@@ -220,9 +220,9 @@ def main(argv=None) -> int:
         pythons["other"] = args.other
     with tempfile.TemporaryDirectory(prefix="bench-run-") as tmp:
         folder = Path(tmp)
-        runs_of = {k: {"100 steps": fig9_file(folder, 1e-3, py, k),
-                       "0.3 s": fig9_file(folder, 0.3, py, k),
-                       "1.2 s": fig9_file(folder, 1.2, py, k)} for k, py in pythons.items()}
+        stops = {"100 steps": 1e-3, "0.3 s": 0.3, "1.2 s": 1.2}
+        runs_of = {k: {name: fig9_file(folder, stop, py, k) for name, stop in stops.items()}
+                   for k, py in pythons.items()}
         cmds = {k: [str(Path(py).with_name("rotorcosim")), "run"] for k, py in pythons.items()}
         for py in pythons.values():
             compile_package(py)

@@ -170,14 +170,7 @@ class FigureWorker:
     def _reap(self) -> None:
         pid, self._pid = self._pid, None
         if pid is not None:
-            while True:
-                try:
-                    os.waitpid(pid, 0)
-                    break
-                except InterruptedError:
-                    continue
-                except ChildProcessError:
-                    break
+            _wait(pid)
         if self._spool is not None:
             import shutil
 
@@ -203,6 +196,12 @@ def _draw(function: str, kwargs: dict[str, Any]) -> tuple[str, Any]:
 
 def _terminate(signum, frame):
     raise SystemExit(1)
+
+
+def _wait(pid: int) -> None:
+    """Wait for child ``pid`` to end (at once if it was reaped already)."""
+    with contextlib.suppress(ChildProcessError):
+        os.waitpid(pid, 0)
 
 
 def _drawers() -> int:
@@ -254,10 +253,8 @@ def _serve_all(job_fd: int, ans_fds: list[int]) -> int:
             if pid == 0:
                 code = 1
                 try:
-                    for k, other in enumerate(ans_fds):
-                        if k != i:
-                            with contextlib.suppress(OSError):
-                                os.close(other)
+                    for other in (ans_fds[0], *ans_fds[i + 1:]):  # the earlier are closed
+                        os.close(other)
                     code = _serve(job_fd, ans_fd)
                 finally:
                     os._exit(code)
@@ -271,8 +268,7 @@ def _serve_all(job_fd: int, ans_fds: list[int]) -> int:
         raise
     finally:
         for pid in drawers:
-            with contextlib.suppress(ChildProcessError):
-                os.waitpid(pid, 0)
+            _wait(pid)
 
 
 def _serve(job_fd: int, ans_fd: int) -> int:

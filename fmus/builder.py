@@ -147,7 +147,7 @@ def build_fmu(
         ``n_substeps``). The step is cut into ``quiet_substeps`` segments; a
         segment over which one RK4 step without the dormant laws finds every
         guard negative at all its stages is that one step, any other segment
-        is taken in ``n_substeps`` substeps as before. Fewer than
+        in substeps of the usual length (``h / n_substeps``). Fewer than
         ``n_substeps`` makes free flight cheaper; the quiet dynamics (mount,
         actuator) must be resolved by the longer step.
     default_step:
