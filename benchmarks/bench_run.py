@@ -17,9 +17,8 @@ warm-up run first), repeated ``--repeat`` times; the medians are printed.
 4. **Memory**: peak RSS of the 1.2 s run minus that of the 0.3 s run (``wait4``
    rusage of each child); goal <= 5 MB.
 5. **What the figures cost** (this checkout): the 100-step run with
-   ``--no-plots``, and ``import matplotlib.figure, matplotlib.backends.backend_agg``
-   alone (what the figure process imports before it can draw), both over the
-   same base.
+   ``--no-plots``, and with ``--plot-renderer matplotlib`` (the same figures
+   drawn by matplotlib instead of Pillow), both over the same base.
 
 Before measuring, the package's modules are byte-compiled for each interpreter
 measured (:func:`compile_package`), as an installed package has them: where
@@ -196,12 +195,10 @@ def _goals(label: str, samples: dict, repeat: int) -> None:
     print(f"  memory 1.2 s - 0.3 s  {growth:6.1f} MB                     (goal <= 5)")
     print(f"  whole fig9 (0.3 s)    {wall['0.3 s']:6.3f} s                      "
           "(goal <= 1.0 on a quiet machine)")
-    if "import matplotlib" in wall:
+    if "100 steps, matplotlib" in wall:
         print(f"{label}: what the figures cost (over the same base):")
-        print(f"  100 steps, --no-plots {wall['100 steps, --no-plots'] / wall['base']:6.2f} x"
-              f"   [{cpu['100 steps, --no-plots'] / cpu['base']:.2f} x CPU]")
-        print(f"  import matplotlib     {wall['import matplotlib'] / wall['base']:6.2f} x"
-              f"   [{cpu['import matplotlib'] / cpu['base']:.2f} x CPU]")
+        for k in ("100 steps, --no-plots", "100 steps, matplotlib"):
+            print(f"  {k:<22}{wall[k] / wall['base']:6.2f} x   [{cpu[k] / cpu['base']:.2f} x CPU]")
 
 
 def main(argv=None) -> int:
@@ -245,7 +242,7 @@ def main(argv=None) -> int:
                 print(f"  {scn + ' (' + label + ')':<22}"
                       + "".join(f"{med[p]:9.3f}" for p in PHASES) + f"{total:9.3f}")
         samples = {k: {s: [] for s in ("base", *runs_of[k])} for k in pythons}
-        samples["this"].update({"100 steps, --no-plots": [], "import matplotlib": []})
+        samples["this"].update({"100 steps, --no-plots": [], "100 steps, matplotlib": []})
         for _ in range(args.repeat):  # interleaved, so slow spells of the machine hit all
             for label in pythons:
                 samples[label]["base"].append(
@@ -256,9 +253,9 @@ def main(argv=None) -> int:
             samples["this"]["100 steps, --no-plots"].append(_process(
                 cmds["this"] + [str(runs_of["this"]["100 steps"]), "--out", str(folder / "o"),
                                 "-q", "--no-plots"]))
-            samples["this"]["import matplotlib"].append(_process(
-                [sys.executable, "-c",
-                 "import matplotlib.figure, matplotlib.backends.backend_agg"]))
+            samples["this"]["100 steps, matplotlib"].append(_process(
+                cmds["this"] + [str(runs_of["this"]["100 steps"]), "--out", str(folder / "o"),
+                                "-q", "--plot-renderer", "matplotlib"]))
         for label in pythons:
             _goals(label, samples[label], args.repeat)
         print(f"machine load after (uptime): {os.getloadavg()}")

@@ -1,16 +1,16 @@
 """A run's figures drawn in a second process while the run goes on.
 
-Importing matplotlib and drawing three PNGs costs about as much as the
-co-simulation of a short scenario, and neither needs the other until the
-figures' data exist. :class:`FigureWorker` forks at the start of a run: the
-child imports :mod:`~rotorcosim.cosim.plots` (and so matplotlib) while the
-parent sets up and runs the co-simulation, then draws each job the parent
-hands it (:meth:`FigureWorker.submit`, a function of :mod:`.plots` and its
-keyword arguments) while the parent writes the results and computes the
-summary. Where two cores are free the child forks a second drawer as soon as
-it has imported matplotlib (sharing its pages): both take jobs from one queue
-as they become free, so that two figures are drawn at a time once the data
-exist. Each PNG is written atomically (a temporary file renamed into place);
+Drawing a run's PNGs needs nothing of the co-simulation until the figures'
+data exist, and the parent has the results to write meanwhile.
+:class:`FigureWorker` forks at the start of a run: the child imports
+:mod:`~rotorcosim.cosim.figures` and the renderer's modules (Pillow, or
+matplotlib with ``renderer="matplotlib"``) while the parent sets up and runs
+the co-simulation, then draws each job the parent hands it
+(:meth:`FigureWorker.submit`, a function of :mod:`.figures` and its keyword
+arguments) while the parent writes the results and computes the summary.
+Where two cores are free the child forks a second drawer as soon as it has
+imported them (sharing its pages): both take jobs from one queue as they
+become free, so that two figures are drawn at a time once the data exist. Each PNG is written atomically (a temporary file renamed into place);
 :meth:`FigureWorker.finish` returns only when every job submitted is complete
 or has failed (their answers in the order submitted), so no figure is written
 after it.
@@ -57,7 +57,7 @@ def _can_fork() -> bool:
 
 
 class FigureWorker:
-    """A forked process that imports matplotlib now and draws figures when asked.
+    """A forked process that imports the figure code now and draws figures when asked.
 
     Parameters
     ----------
@@ -67,22 +67,27 @@ class FigureWorker:
     drawers:
         Drawing processes (default: 2 where this process may run on two or
         more cores, else 1).
+    renderer:
+        The renderer the jobs will use (one of
+        :data:`~rotorcosim.cosim.figures.RENDERERS`): what the child imports
+        before the first job comes.
     """
 
-    def __init__(self, enabled: bool = True, drawers: int | None = None):
+    def __init__(self, enabled: bool = True, drawers: int | None = None,
+                 renderer: str = "pillow"):
         self._pid: int | None = None
         self._jobs = 0                      # jobs handed over
         self._local: list[tuple[str, Any]] = []
         self._spool: str | None = None
         if enabled and _can_fork():
-            self._start(_drawers() if drawers is None else max(1, int(drawers)))
+            self._start(_drawers() if drawers is None else max(1, int(drawers)), renderer)
 
     @property
     def forked(self) -> bool:
         """Whether the jobs are drawn in a second process."""
         return self._pid is not None
 
-    def _start(self, drawers: int) -> None:
+    def _start(self, drawers: int, renderer: str) -> None:
         job_r, job_w = os.pipe()                          # one queue for every drawer
         answers = [os.pipe() for _ in range(drawers)]     # one answer pipe each
         self._spool = tempfile.mkdtemp(prefix="rotorcosim-figures-")
@@ -93,7 +98,7 @@ class FigureWorker:
                 os.close(job_w)
                 for ans_r, _ in answers:
                     os.close(ans_r)
-                code = _serve_all(job_r, [ans_w for _, ans_w in answers])
+                code = _serve_all(job_r, [ans_w for _, ans_w in answers], renderer)
             finally:
                 os._exit(code)
         os.close(job_r)
@@ -103,7 +108,7 @@ class FigureWorker:
         self._ans_fds = [ans_r for ans_r, _ in answers]
 
     def submit(self, function: str, **kwargs: Any) -> None:
-        """Draw ``plots.<function>(**kwargs)`` (which returns ``{name: Path}``)."""
+        """Draw ``figures.<function>(**kwargs)`` (which returns ``{name: Path}``)."""
         if self._pid is None:
             self._local.append(_draw(function, kwargs))
             return
@@ -187,9 +192,9 @@ class FigureWorker:
 def _draw(function: str, kwargs: dict[str, Any]) -> tuple[str, Any]:
     """``("ok", files)`` or ``("error", message)`` of one job."""
     try:
-        from . import plots
+        from . import figures
 
-        return "ok", getattr(plots, function)(**kwargs)
+        return "ok", getattr(figures, function)(**kwargs)
     except Exception as exc:  # a figure must not lose the results
         return "error", f"{type(exc).__name__}: {exc}"
 
@@ -234,7 +239,7 @@ def _next_job(job_fd: int) -> tuple[int, str] | None:
     return int(index), path
 
 
-def _serve_all(job_fd: int, ans_fds: list[int]) -> int:
+def _serve_all(job_fd: int, ans_fds: list[int], renderer: str = "pillow") -> int:
     """The child: import the figure code, fork a drawer per further answer pipe, draw.
 
     Every drawer takes its jobs from the one queue ``job_fd`` as it becomes free.
@@ -244,8 +249,12 @@ def _serve_all(job_fd: int, ans_fds: list[int]) -> int:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _terminate)
     with contextlib.suppress(Exception):  # an import error is reported by each job
-        from . import plots  # noqa: F401  (matplotlib, while the parent runs)
-        from . import scenario, stored  # noqa: F401  (what a run's jobs unpickle to)
+        from . import figures, scenario, stored  # noqa: F401  (what a run's jobs unpickle to)
+
+        if renderer == "matplotlib":
+            from . import plots  # noqa: F401  (matplotlib, while the parent runs)
+        else:
+            from . import raster  # noqa: F401  (Pillow)
     drawers = []
     try:
         for i, ans_fd in enumerate(ans_fds[1:], start=1):

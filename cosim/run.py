@@ -23,6 +23,7 @@ from typing import Any, Callable, Literal, Mapping, Sequence
 
 from .execution import Execution, ExecutionReport, _metadata, _results, simulate
 from .figure_worker import FigureWorker
+from .figures import RENDERERS
 from .loading import load_scenario
 from .master.base import ENGINES, Engine, MasterAlgorithm
 from .master.events import EventSchedule
@@ -222,7 +223,8 @@ def run_scenario(scenario: str | Path | Scenario, *, out_dir: str | Path,
                  fmu_resolver: Callable[..., Path | Slave] | None = None,
                  engine: Engine | None = None,
                  reference_method: Literal["cvodes", "fmu"] = "cvodes",
-                 force: bool = False, figure_worker: FigureWorker | None = None) -> RunResult:
+                 force: bool = False, figure_worker: FigureWorker | None = None,
+                 plot_renderer: str = RENDERERS[0]) -> RunResult:
     """Run a scenario file (or builtin scenario name) and write its run folder.
 
     Parameters
@@ -254,6 +256,11 @@ def run_scenario(scenario: str | Path | Scenario, *, out_dir: str | Path,
         second process started with the run, :mod:`.figure_worker`; complete
         when this returns) and let the summary hook write its own; ``False``:
         no figure (the hook is called without ``out_dir``).
+    plot_renderer:
+        What draws the ``[plots]`` figures: ``"pillow"`` (default, fast) or
+        ``"matplotlib"`` (:data:`~rotorcosim.cosim.figures.RENDERERS`; the same
+        charts, :mod:`~rotorcosim.cosim.charts`). The summary hook's own
+        figures are drawn as the hook draws them.
     figure_worker:
         A :class:`~.figure_worker.FigureWorker` started earlier (the command
         line forks it before its own imports), to draw the figures in; ended
@@ -302,13 +309,17 @@ def run_scenario(scenario: str | Path | Scenario, *, out_dir: str | Path,
     >>> sorted(r.files)                                                        # doctest: +SKIP
     ['csv', 'hdf5', 'orbit', 'summary']
     """
+    if plot_renderer not in RENDERERS:
+        raise ValueError(f"plot_renderer: expected one of {', '.join(RENDERERS)}, "
+                         f"found {plot_renderer!r}")
     scn = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     scn = with_engine(scn, engine)
     hook = _summary_hook(scn)
     target = Path(out_dir)
-    # matplotlib is imported in a second process while this one runs the co-simulation
+    # the figure code is imported in a second process while this one runs the co-simulation
     drawing = plots and scn.plots is not None
-    worker = figure_worker if figure_worker is not None else FigureWorker(enabled=drawing)
+    worker = (figure_worker if figure_worker is not None
+              else FigureWorker(enabled=drawing, renderer=plot_renderer))
     if not drawing:
         worker.abort()                      # an early figure process this run does not need
     with worker, \
@@ -324,7 +335,7 @@ def run_scenario(scenario: str | Path | Scenario, *, out_dir: str | Path,
             raise RunInterrupted(target, written=False)
         try:
             out = _write_run(scn, rf, results, streamed, hook, reference=reference,
-                             plots=plots, worker=worker)
+                             plots=plots, worker=worker, renderer=plot_renderer)
         except KeyboardInterrupt:  # while writing (nothing moved into place) or right after
             raise RunInterrupted(target, written=rf.committed) from None
     result = RunResult(scn, out["results"], target,
@@ -392,13 +403,14 @@ def _execute_spooled(scn: Scenario, folder: Path, *, quiet: bool | None,
 
 
 def _write_run(scn: Scenario, rf: RunFolder, results: Results, streamed, hook, *,
-               reference: bool, plots: bool, worker: FigureWorker) -> dict[str, Any]:
+               reference: bool, plots: bool, worker: FigureWorker,
+               renderer: str) -> dict[str, Any]:
     """Write the result files, the summary hook's figures and plots, then commit ``rf``."""
     out = rf.path
     files = {"csv": out / "results.csv", "hdf5": out / "results.h5"}
     try:
         return _write_files(scn, rf, results, streamed, hook, files, reference=reference,
-                            plots=plots, jobs=(jobs := []), worker=worker)
+                            plots=plots, jobs=(jobs := []), worker=worker, renderer=renderer)
     finally:
         worker.abort()  # no figure is drawn into the folder once it is moved or removed
         for job in jobs:  # the CSV is complete before the folder is moved or removed
@@ -408,7 +420,7 @@ def _write_run(scn: Scenario, rf: RunFolder, results: Results, streamed, hook, *
 
 def _write_files(scn: Scenario, rf: RunFolder, results: Results, streamed, hook,
                  files: dict[str, Path], *, reference: bool, plots: bool,
-                 jobs: list, worker: FigureWorker) -> dict[str, Any]:
+                 jobs: list, worker: FigureWorker, renderer: str) -> dict[str, Any]:
     out = rf.path
     csv_job = None
     plotting = plots and scn.plots is not None
@@ -417,7 +429,7 @@ def _write_files(scn: Scenario, rf: RunFolder, results: Results, streamed, hook,
     # not use), drawing while the files are written; else from results.h5, once written
     drawn_from = results.rows_only() if spooled else None
     if plotting and spooled:
-        _submit_run_figures(worker, drawn_from, scn, out)
+        _submit_run_figures(worker, drawn_from, scn, out, renderer)
     if streamed is None:  # the rows are in the spool (or in memory: the reference)
         csv_job = write_csv_aside(results, files["csv"])  # formatted on another core
         jobs.append(csv_job)
@@ -448,13 +460,13 @@ def _write_files(scn: Scenario, rf: RunFolder, results: Results, streamed, hook,
         if not spooled:
             drawn_from = rows
             if plotting:  # drawn while the summary is computed
-                _submit_run_figures(worker, rows, scn, out)
+                _submit_run_figures(worker, rows, scn, out, renderer)
         if hook is not None:
             figures = _run_hook(scn, hook, rows, out, summary, final=rf.target, plots=plots)
         if plotting:
             if len(rows) > 1 and scn.plots.force is not None:
                 worker.submit("spectrum_figures_of", results=drawn_from, spec=scn.plots,
-                              out_dir=out, spectrum=figures.get("spectrum"))
+                              out_dir=out, spectrum=figures.get("spectrum"), renderer=renderer)
             drawn, errors = worker.finish()
             files.update(drawn)
             if errors:  # a figure must not lose the results
@@ -479,12 +491,13 @@ def _write_files(scn: Scenario, rf: RunFolder, results: Results, streamed, hook,
             "interrupted": interrupted}
 
 
-def _submit_run_figures(worker: FigureWorker, rows: Results, scn: Scenario, out: Path) -> None:
+def _submit_run_figures(worker: FigureWorker, rows: Results, scn: Scenario, out: Path,
+                        renderer: str) -> None:
     """Hand the orbit and the contact force figures to ``worker``, one job each."""
     if len(rows) > 1:
         for figure in ("orbit", "contact_force"):  # drawn side by side by two drawers
             worker.submit("run_figures_of", results=rows, spec=scn.plots, out_dir=out,
-                          figures=(figure,))
+                          figures=(figure,), renderer=renderer)
 
 
 def _interrupt_text() -> str:

@@ -217,6 +217,10 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     r.add_argument("--no-plots", action="store_true",
                    help="no figures (neither the [plots] table's nor the summary hook's): "
                         "results.csv, results.h5 and summary.json only")
+    r.add_argument("--plot-renderer", choices=["pillow", "matplotlib"], default="pillow",
+                   help="what draws the [plots] figures: pillow (default, a fraction of "
+                        "matplotlib's time) or matplotlib (the same figures as "
+                        "rotorcosim.cosim.plots returns them)")
     r.add_argument("--step", type=float, default=None, metavar="SECONDS",
                    help="communication step (replaces the scenario's; required for an SSP "
                         "system that does not carry one)")
@@ -248,14 +252,25 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
 def _figure_worker(command: str | None, words: list[str]):
     """For ``rotorcosim run`` with figures: the figure process, forked before the imports.
 
-    It imports matplotlib while this process imports the engine and runs
+    It imports the figure code while this process imports the engine and runs
     (:mod:`~rotorcosim.cosim.figure_worker`); ``None`` for any other command.
     """
     if command != "run" or any(w in ("--no-plots", "-h", "--help") for w in words):
         return None
     from ..cosim.figure_worker import FigureWorker
 
-    return FigureWorker()
+    return FigureWorker(renderer=_plot_renderer(words))
+
+
+def _plot_renderer(words: list[str]) -> str:
+    """The ``--plot-renderer`` of a command line not parsed yet (the last one given)."""
+    renderer = "pillow"
+    for k, w in enumerate(words):
+        if w == "--plot-renderer" and k + 1 < len(words):
+            renderer = words[k + 1]
+        elif w.startswith("--plot-renderer="):
+            renderer = w.partition("=")[2]
+    return renderer
 
 
 #: commands after which the console script leaves at once (:func:`entry`): what they

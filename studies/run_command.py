@@ -86,6 +86,7 @@ def main_run(args) -> int:
                                   reference_method=getattr(args, "reference_method", "cvodes"),
                                   force=bool(getattr(args, "force", False)),
                                   plots=not getattr(args, "no_plots", False),
+                                  plot_renderer=getattr(args, "plot_renderer", "pillow"),
                                   figure_worker=getattr(args, "figure_worker", None))
         except (ScenarioError, RunFolderError) as exc:
             print(f"error: {exc}", file=sys.stderr)

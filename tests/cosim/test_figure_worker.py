@@ -6,7 +6,7 @@ import time
 import numpy as np
 import pytest
 
-from rotorcosim.cosim import plots
+from rotorcosim.cosim import figures
 from rotorcosim.cosim.figure_worker import FigureWorker
 from rotorcosim.cosim.scenario import PlotSpec
 
@@ -30,7 +30,7 @@ def _pid_job(out_dir, delay=0.0):
 
 
 def test_the_figures_are_drawn_in_another_process_and_complete_on_finish(tmp_path, monkeypatch):
-    monkeypatch.setattr(plots, "pid_job", _pid_job, raising=False)
+    monkeypatch.setattr(figures, "pid_job", _pid_job, raising=False)
     t, cols = _columns()
     with FigureWorker() as fw:
         if not fw.forked:
@@ -54,7 +54,7 @@ def test_the_same_figures_as_drawn_in_this_process(tmp_path):
     here, there = tmp_path / "here", tmp_path / "there"
     here.mkdir()
     there.mkdir()
-    plots.run_figures(t, cols, SPEC, here)
+    figures.run_figures(t, cols, SPEC, here)
     with FigureWorker() as fw:
         fw.submit("run_figures", time=t, columns=cols, spec=SPEC, out_dir=there)
         fw.finish()
@@ -88,7 +88,7 @@ def test_abort_ends_the_process_and_leaves_no_temporary_file(tmp_path, monkeypat
             time.sleep(60)
         return {}
 
-    monkeypatch.setattr(plots, "endless", endless, raising=False)
+    monkeypatch.setattr(figures, "endless", endless, raising=False)
     fw = FigureWorker()
     if not fw.forked:
         pytest.skip("fork is not available here")
@@ -107,7 +107,7 @@ def test_abort_ends_the_process_and_leaves_no_temporary_file(tmp_path, monkeypat
 
 
 def test_disabled_draws_in_this_process(tmp_path, monkeypatch):
-    monkeypatch.setattr(plots, "pid_job", _pid_job, raising=False)
+    monkeypatch.setattr(figures, "pid_job", _pid_job, raising=False)
     with FigureWorker(enabled=False) as fw:
         assert not fw.forked
         fw.submit("pid_job", out_dir=tmp_path)
@@ -136,7 +136,7 @@ def test_an_interrupt_while_the_figures_are_drawn_ends_the_figure_process(tmp_pa
             _time.sleep(60)
         return {}
 
-    monkeypatch.setattr(plots, "run_figures_of", slow)
+    monkeypatch.setattr(figures, "run_figures_of", slow)
     previous = signal.signal(signal.SIGALRM, lambda *a: (_ for _ in ()).throw(KeyboardInterrupt))
     t0 = time.monotonic()
     try:
@@ -189,7 +189,7 @@ def test_a_figure_process_that_died_is_reported_not_raised(tmp_path):
 
 
 def test_two_drawers_draw_side_by_side_and_answer_in_submission_order(tmp_path, monkeypatch):
-    monkeypatch.setattr(plots, "pid_job", _pid_job, raising=False)
+    monkeypatch.setattr(figures, "pid_job", _pid_job, raising=False)
     (tmp_path / "a").mkdir()
     (tmp_path / "b").mkdir()
     with FigureWorker(drawers=2) as fw:
@@ -215,7 +215,7 @@ def test_abort_ends_the_second_drawer_too(tmp_path, monkeypatch):
             time.sleep(60)
         return {}
 
-    monkeypatch.setattr(plots, "endless", endless, raising=False)
+    monkeypatch.setattr(figures, "endless", endless, raising=False)
     fw = FigureWorker(drawers=2)
     if not fw.forked:
         pytest.skip("fork is not available here")

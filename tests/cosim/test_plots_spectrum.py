@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from rotorcosim.cosim.plots import _spectrum_window, spectrum_figure
+from rotorcosim.cosim.figures import _spectrum_window
+from rotorcosim.cosim.plots import spectrum_figure
 from rotorcosim.cosim.results import Results
 
 

@@ -99,3 +99,38 @@ def test_run_of_a_scenario_without_plots_draws_nothing(tmp_path):
     out = run("run", str(path), "--out", str(tmp_path / "run"), "-q")
     assert out.returncode == 0, out.stderr
     assert not list((tmp_path / "run").glob("*.png"))
+
+
+def test_run_draws_with_pillow_unless_matplotlib_is_asked_for(tmp_path):
+    from PIL import Image
+
+    for renderer, mode in (("pillow", "RGB"), ("matplotlib", "RGBA")):
+        out = tmp_path / renderer
+        args = ["run", "jeffcott", "--out", str(out), "-q"]
+        if renderer == "matplotlib":
+            args += ["--plot-renderer", "matplotlib"]
+        assert main(args) == 0
+        with Image.open(out / "orbit.png") as img:  # matplotlib's PNGs keep an alpha channel
+            assert img.mode == mode and img.size == (600, 600)  # one panel: no angle
+    bad = run("run", "jeffcott", "--out", str(tmp_path / "bad"), "--plot-renderer", "svg")
+    assert bad.returncode == 2 and "--plot-renderer" in bad.stderr and "'svg'" in bad.stderr
+    assert not (tmp_path / "bad").exists()
+
+
+def test_the_figure_process_imports_only_what_the_renderer_needs():
+    code = ("from rotorcosim.studies.cli import _plot_renderer as r; "
+            "print(r(['run']), r(['run', '--plot-renderer', 'matplotlib']), "
+            "r(['run', '--plot-renderer=matplotlib', 'fig9']))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["pillow", "matplotlib", "matplotlib"]
+
+
+def test_run_scenario_refuses_an_unknown_renderer(tmp_path):
+    from rotorcosim.cosim.run import run_scenario
+
+    with pytest.raises(ValueError, match="plot_renderer: expected one of pillow, matplotlib, "
+                                         "found 'png'"):
+        run_scenario("jeffcott", out_dir=tmp_path / "run", plot_renderer="png")
+    assert not (tmp_path / "run").exists()
