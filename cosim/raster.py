@@ -404,8 +404,11 @@ class _Renderer:
                     if line.dashed else None)
             for points in line.pieces():
                 for px, py in _runs(*to_px(*points)):
-                    for run in (_dashes(px, py, dash) if dash else [(px, py)]):
-                        _polyline(d, run, color, width)
+                    if dash:
+                        for run in _dashes(px, py, dash):
+                            _polyline(d, run, color, width)
+                    else:
+                        _polyline(d, _distinct(px, py), color, width)
         for v in p.vlines:
             width = self._width(v.width)
             px = (v.x - xa.lo) * kx
@@ -518,6 +521,20 @@ def _runs(px: np.ndarray, py: np.ndarray):
     for a, b in zip(edges[::2], edges[1::2]):
         if b - a >= 2:
             yield px[a:b], py[a:b]
+
+
+def _distinct(px: np.ndarray, py: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The points of a polyline that enter another (supersampled) pixel, and its last point.
+
+    A rotor that stays put (levitated, or locked in a trapped mode as seen in the
+    rotating frame) repeats its pixel for thousands of steps; the line through the
+    points kept differs from the whole line by less than a supersampled pixel.
+    """
+    qx, qy = np.floor(px), np.floor(py)
+    keep = np.empty(len(px), dtype=bool)
+    keep[0] = keep[-1] = True
+    keep[1:-1] = (qx[1:-1] != qx[:-2]) | (qy[1:-1] != qy[:-2])
+    return px[keep], py[keep]
 
 
 def _dashes(px: np.ndarray, py: np.ndarray, pattern: tuple[float, float]):

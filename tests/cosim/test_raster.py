@@ -240,3 +240,19 @@ def test_the_pillow_renderer_does_not_import_matplotlib(tmp_path):
     assert out.stdout.strip() == "False"
     for name in ("orbit.png", "contact_force.png", "contact_spectrum.png"):
         assert Image.open(tmp_path / name).mode == "RGB"
+
+
+def test_points_repeating_a_pixel_are_left_out_and_the_line_keeps_its_ends():
+    rng = np.random.default_rng(1)
+    px = np.concatenate([10.2 + 0.5 * rng.random(1000), np.linspace(11.0, 40.0, 30),
+                         40.1 + 0.5 * rng.random(500)])
+    py = np.concatenate([5.3 + 0.5 * rng.random(1000), np.linspace(6.0, 20.0, 30),
+                         20.2 + 0.5 * rng.random(500)])
+    kx, ky = raster._distinct(px, py)
+    assert (kx[0], ky[0]) == (px[0], py[0]) and (kx[-1], ky[-1]) == (px[-1], py[-1])
+    assert 30 <= len(kx) <= 34
+    # every point left out lies in the pixel of the point kept before it
+    kept = np.isin(px, kx)
+    last = np.maximum.accumulate(np.where(kept, np.arange(len(px)), 0))
+    assert np.all(np.floor(px[~kept]) == np.floor(px[last[~kept]]))
+    assert np.all(np.floor(py[~kept]) == np.floor(py[last[~kept]]))
