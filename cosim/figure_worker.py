@@ -10,7 +10,8 @@ the co-simulation, then draws each job the parent hands it
 arguments) while the parent writes the results and computes the summary.
 Where two cores are free the child forks a second drawer as soon as it has
 imported them (sharing its pages): both take jobs from one queue as they
-become free, so that two figures are drawn at a time once the data exist. Each PNG is written atomically (a temporary file renamed into place);
+become free, so that two figures are drawn at a time once the data exist.
+Each PNG is written atomically (a temporary file renamed into place);
 :meth:`FigureWorker.finish` returns only when every job submitted is complete
 or has failed (their answers in the order submitted), so no figure is written
 after it.
