@@ -256,3 +256,20 @@ def test_points_repeating_a_pixel_are_left_out_and_the_line_keeps_its_ends():
     last = np.maximum.accumulate(np.where(kept, np.arange(len(px)), 0))
     assert np.all(np.floor(px[~kept]) == np.floor(px[last[~kept]]))
     assert np.all(np.floor(py[~kept]) == np.floor(py[last[~kept]]))
+
+
+def test_view_limits_are_matplotlibs_for_the_same_chart():
+    from rotorcosim.cosim.charts import spectrum_chart
+    from rotorcosim.cosim.plots import figure_of
+
+    t = np.linspace(0.0, 0.05, 5001)
+    src = Arrays(len(t), {"time": t, "f": 200 * np.maximum(0, np.sin(4e3 * t)) + 3 * t,
+                          "xb": 2e-5 * np.cos(1e3 * t), "yb": 3e-5 * np.sin(1e3 * t) - 1e-5})
+    charts = [contact_force_chart(src, "f", x_b="xb", y_b="yb"),
+              spectrum_chart(t, src.column("f"), speed=1e3, marks={4.0: 12.5})]
+    for chart in charts:
+        fig = figure_of(chart)
+        fig.draw_without_rendering()
+        for ax, p in zip(fig.axes, raster.layout(chart)):
+            np.testing.assert_allclose((p.x.lo, p.x.hi), ax.get_xlim(), rtol=1e-12)
+            np.testing.assert_allclose((p.y.lo, p.y.hi), ax.get_ylim(), rtol=1e-12)
