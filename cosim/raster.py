@@ -342,8 +342,6 @@ class _Renderer:
             out.append(tuple(axes))
         return out
 
-    # drawing
-
     def layout(self) -> list[PanelLayout]:
         guess = [(Axis(0, 1, np.array([0.0, 1.0]), ["0.0", "1.0"]),) * 2
                  for _ in self.chart.panels]
@@ -352,6 +350,8 @@ class _Renderer:
         boxes = self._boxes(axes)  # the room the labels of these limits need
         axes = self._axes(boxes)
         return [PanelLayout(box, *ax) for box, ax in zip(boxes, axes)]
+
+    # drawing
 
     def draw(self) -> Image.Image:
         placed = self.layout()
@@ -386,7 +386,7 @@ class _Renderer:
             return px, py
 
         if p.grid is not None:  # in the middle of the pixel row or column of the tick
-            gw = self._width(p.grid)
+            gw = self._pen(p.grid, False, s)[0]
             for c in _tick_pixels(xa, w):
                 d.line([((c + 0.5) * s, 0), ((c + 0.5) * s, h * s)], fill=GRID_COLOR, width=gw)
             for r in _tick_pixels(ya, h, flip=True):
@@ -399,27 +399,21 @@ class _Renderer:
                     if math.isfinite(x) and math.isfinite(y):
                         d.ellipse((x - r, y - r, x + r, y + r), fill=color)
                 continue
-            width = self._width(line.width)
-            dash = (tuple(v * line.width * self.px * s for v in DASH)
-                    if line.dashed else None)
+            pen = self._pen(line.width, line.dashed, s)
             for points in line.pieces():
                 for px, py in _runs(*to_px(*points)):
-                    if dash:
-                        for run in _dashes(px, py, dash):
-                            _polyline(d, run, color, width)
-                    else:
-                        _polyline(d, _distinct(px, py), color, width)
+                    _stroke(d, px, py, color, *pen)
         for v in p.vlines:
-            width = self._width(v.width)
             px = (v.x - xa.lo) * kx
-            run = (np.array([px, px]), np.array([0.0, h * s]))
-            dash = tuple(u * v.width * self.px * s for u in DASH) if v.dashed else None
-            for seg in (_dashes(*run, dash) if dash else [run]):
-                _polyline(d, seg, COLORS.get(v.color, v.color), width)
+            _stroke(d, np.array([px, px]), np.array([0.0, h * s]), COLORS.get(v.color, v.color),
+                    *self._pen(v.width, v.dashed, s))
         return img.reduce(s)
 
-    def _width(self, points: float) -> int:
-        return max(1, int(round(points * self.px * SUPERSAMPLE)))
+    def _pen(self, width: float, dashed: bool, scale: float) -> tuple[int, tuple | None]:
+        """Pixel width and dash pattern ``(on, off)`` (``None``: solid) of a line ``scale``
+        times larger than the figure; matplotlib scales its dashes with the line width."""
+        dash = tuple(v * width * self.px * scale for v in DASH) if dashed else None
+        return max(1, int(round(width * self.px * scale))), dash
 
     def _frame(self, draw, image, p: Panel, ax, box) -> None:
         """Spines, ticks, tick labels, axis labels and the title of a panel."""
@@ -483,11 +477,8 @@ class _Renderer:
                 xc = (hx0 + hx1) / 2
                 draw.ellipse((xc - r, yc - r, xc + r, yc + r), fill=c)
             else:
-                lw = max(1, int(round(width * self.px)))
-                run = (np.array([hx0, hx1]), np.array([yc, yc]))
-                dash = tuple(v * width * self.px for v in DASH) if dashed else None
-                for seg in (_dashes(*run, dash) if dash else [run]):
-                    _polyline(draw, seg, c, lw)
+                _stroke(draw, np.array([hx0, hx1]), np.array([yc, yc]), c,
+                        *self._pen(width, dashed, 1.0))
             draw.text((hx1 + text_pad, yc), label, font=f, fill="black", anchor="lm")
 
 
@@ -521,6 +512,16 @@ def _runs(px: np.ndarray, py: np.ndarray):
     for a, b in zip(edges[::2], edges[1::2]):
         if b - a >= 2:
             yield px[a:b], py[a:b]
+
+
+def _stroke(draw: ImageDraw.ImageDraw, px: np.ndarray, py: np.ndarray, color, width: int,
+            dash: tuple[float, float] | None) -> None:
+    """A polyline of finite points, solid or dashed (``dash``: on and off lengths)."""
+    if dash:
+        for run in _dashes(px, py, dash):
+            _polyline(draw, run, color, width)
+    else:
+        _polyline(draw, _distinct(px, py), color, width)
 
 
 def _distinct(px: np.ndarray, py: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
