@@ -1,4 +1,4 @@
-"""What the figures of a run show, independent of what draws them; and their files.
+"""What the figures of a run show, described as data, independent of what draws them.
 
 A :class:`Chart` is a figure described as data: its size, a grid of
 :class:`Panel` objects, and in each the :class:`Line` and :class:`VLine`
