@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import hashlib
 import os
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -44,7 +43,9 @@ def compiler(purpose: str) -> str:
     CompileError
         None is found (``purpose`` names what it was needed for).
     """
-    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    from ..fmus.cache import c_compiler
+
+    cc = c_compiler()
     if not cc:
         raise CompileError(f"no C compiler found for {purpose}: install gcc (or set CC)")
     return cc

@@ -31,7 +31,7 @@ from typing import Literal
 
 from ..models.component import Component
 
-from .cache import build_lock, cache_dir
+from .cache import build_lock, c_compiler, cache_dir
 from .codegen import Method, generate, model_identifier
 from .model_description import model_description_xml
 from .model_description3 import build_description_xml, model_description_xml3
@@ -101,7 +101,7 @@ def _fmi_headers(flavour: _Flavour) -> dict[str, str]:
 
 
 def _compiler() -> str:
-    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    cc = c_compiler()
     if not cc:
         raise BuildError("no C compiler found: install gcc (or set CC)")
     return cc

@@ -111,8 +111,17 @@ def _versions() -> dict[str, str]:
     return dict(_installed_versions())
 
 
+def c_compiler() -> str | None:
+    """The C compiler every build uses: ``$CC``, else ``cc`` or ``gcc`` on the ``PATH``.
+
+    The FMU builds, the compiled loop and the CSV formatter compile with it, and
+    the recipe key names it (:func:`builtin_key`); ``None`` where there is none.
+    """
+    return os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+
+
 def _compiler_id() -> str:
-    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc") or ""
+    cc = c_compiler() or ""
     path = shutil.which(cc) if cc else None
     if not path:
         return cc
