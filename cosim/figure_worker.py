@@ -240,7 +240,7 @@ def _next_job(job_fd: int) -> tuple[int, str] | None:
     return int(index), path
 
 
-def _serve_all(job_fd: int, ans_fds: list[int], renderer: str = "pillow") -> int:
+def _serve_all(job_fd: int, ans_fds: list[int], renderer: str) -> int:
     """The child: import the figure code, fork a drawer per further answer pipe, draw.
 
     Every drawer takes its jobs from the one queue ``job_fd`` as it becomes free.
@@ -252,10 +252,7 @@ def _serve_all(job_fd: int, ans_fds: list[int], renderer: str = "pillow") -> int
     with contextlib.suppress(Exception):  # an import error is reported by each job
         from . import figures, scenario, stored  # noqa: F401  (what a run's jobs unpickle to)
 
-        if renderer == "matplotlib":
-            from . import plots  # noqa: F401  (matplotlib, while the parent runs)
-        else:
-            from . import raster  # noqa: F401  (Pillow)
+        figures.load_renderer(renderer)  # Pillow or matplotlib, while the parent runs
     drawers = []
     try:
         for i, ans_fd in enumerate(ans_fds[1:], start=1):

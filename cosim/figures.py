@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
 import numpy as np
 
@@ -30,18 +30,28 @@ __all__ = ["RENDERERS", "save_chart", "scenario_figures", "run_figures", "run_fi
 RENDERERS = ("pillow", "matplotlib")
 
 
-def save_chart(chart: Chart, path: str | os.PathLike, *, renderer: str = RENDERERS[0],
-               dpi: int = 120) -> Path:
-    """Write ``chart`` as PNG with ``renderer`` (one of :data:`RENDERERS`), atomically."""
+def check_renderer(renderer: str, what: str = "plot renderer") -> None:
+    """Refuse a ``renderer`` that is not one of :data:`RENDERERS` (``what`` names the setting)."""
+    if renderer not in RENDERERS:
+        raise ValueError(f"{what}: expected one of {', '.join(RENDERERS)}, found {renderer!r}")
+
+
+def load_renderer(renderer: str) -> Callable[[Chart, Path, int], Path]:
+    """``save(chart, path, dpi)`` of ``renderer``, its module (Pillow's or matplotlib's) imported."""
+    check_renderer(renderer)
     if renderer == "pillow":
         from .raster import save_png
 
-        return save_png(chart, path, dpi=dpi)
-    if renderer == "matplotlib":
-        from .plots import figure_of, save_figure
+        return lambda chart, path, dpi: save_png(chart, path, dpi=dpi)
+    from .plots import figure_of, save_figure
 
-        return save_figure(figure_of(chart), path, dpi=dpi)
-    raise ValueError(f"plot renderer: expected one of {', '.join(RENDERERS)}, found {renderer!r}")
+    return lambda chart, path, dpi: save_figure(figure_of(chart), path, dpi=dpi)
+
+
+def save_chart(chart: Chart, path: str | os.PathLike, *, renderer: str = RENDERERS[0],
+               dpi: int = 120) -> Path:
+    """Write ``chart`` as PNG with ``renderer`` (one of :data:`RENDERERS`), atomically."""
+    return load_renderer(renderer)(chart, Path(path), dpi)
 
 
 def _columns(time, columns: Mapping[str, np.ndarray]) -> Arrays:

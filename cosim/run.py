@@ -23,7 +23,7 @@ from typing import Any, Callable, Literal, Mapping, Sequence
 
 from .execution import Execution, ExecutionReport, _metadata, _results, simulate
 from .figure_worker import FigureWorker
-from .figures import RENDERERS
+from .figures import RENDERERS, check_renderer
 from .loading import load_scenario
 from .master.base import ENGINES, Engine, MasterAlgorithm
 from .master.events import EventSchedule
@@ -309,9 +309,7 @@ def run_scenario(scenario: str | Path | Scenario, *, out_dir: str | Path,
     >>> sorted(r.files)                                                        # doctest: +SKIP
     ['csv', 'hdf5', 'orbit', 'summary']
     """
-    if plot_renderer not in RENDERERS:
-        raise ValueError(f"plot_renderer: expected one of {', '.join(RENDERERS)}, "
-                         f"found {plot_renderer!r}")
+    check_renderer(plot_renderer, "plot_renderer")
     scn = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     scn = with_engine(scn, engine)
     hook = _summary_hook(scn)

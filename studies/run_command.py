@@ -10,6 +10,7 @@ from typing import Any, Mapping
 
 from ..cosim import runfolder
 from ..cosim.loading import builtin_scenarios, load_scenario
+from ..cosim.figures import RENDERERS
 from ..cosim.run import RunInterrupted, run_scenario
 from ..cosim.runfolder import RunFolderError, interrupt_signals
 from ..cosim.scenario import Scenario, ScenarioError, parse_scenario
@@ -86,7 +87,7 @@ def main_run(args) -> int:
                                   reference_method=getattr(args, "reference_method", "cvodes"),
                                   force=bool(getattr(args, "force", False)),
                                   plots=not getattr(args, "no_plots", False),
-                                  plot_renderer=getattr(args, "plot_renderer", "pillow"),
+                                  plot_renderer=getattr(args, "plot_renderer", RENDERERS[0]),
                                   figure_worker=getattr(args, "figure_worker", None))
         except (ScenarioError, RunFolderError) as exc:
             print(f"error: {exc}", file=sys.stderr)
